@@ -16,7 +16,11 @@
 //! A run ([`run`]): `Hold` (the robot stands on the captured posture), the
 //! upload of the table with retransmissions, `Start`, then heartbeats every
 //! [`EmulateOptions::heartbeat`] for the requested cycles; what happened is an
-//! [`EmulateReport`]. Processor in the loop (QEMU) is not in this build.
+//! [`EmulateReport`].
+//!
+//! The firmware side is a [`Firmware`]: [`Sil`] runs the controller and link
+//! in this process; [`pil::Pil`] is processor in the loop, the board firmware
+//! in QEMU, on the same plant, medium and scenario ([`run_with`]).
 
 pub mod trot_table;
 
@@ -29,7 +33,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use strider_firmware::control::base::bryant_base_from_quaternion;
-use strider_firmware::control::mode::{Cause, ControlMode};
+use strider_firmware::control::mode::ControlMode;
 use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_config, ControlConfig, Law, Measurement, QuadrupedController};
 use strider_firmware::dynamics::ContactKind;
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
@@ -180,16 +184,133 @@ pub struct EmulateReport {
     pub injected_dropped: u64,
     /// See `injected_dropped`.
     pub injected_corrupted: u64,
+    /// Processor in the loop: instructions per control step in Track, as the
+    /// board measured them (absent in software in the loop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub instructions_per_step: Option<InstructionStats>,
+    /// Processor in the loop: instructions per control step in Hold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub instructions_per_hold_step: Option<InstructionStats>,
+}
+
+/// Instruction counts of the firmware's control steps (processor in the loop).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InstructionStats {
+    /// Steps counted.
+    pub steps: u64,
+    /// Mean instructions per step.
+    pub mean: f64,
+    /// Fewest.
+    pub min: u32,
+    /// Most.
+    pub max: u32,
+}
+
+impl InstructionStats {
+    /// The statistics of `counts`; `None` when empty.
+    pub fn of(counts: impl IntoIterator<Item = u32>) -> Option<Self> {
+        let (mut n, mut sum, mut min, mut max) = (0u64, 0u64, u32::MAX, 0u32);
+        for c in counts {
+            n += 1;
+            sum += u64::from(c);
+            min = min.min(c);
+            max = max.max(c);
+        }
+        (n > 0).then(|| InstructionStats { steps: n, mean: sum as f64 / n as f64, min, max })
+    }
+}
+
+/// What one control step of the firmware gave the plant and the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepRecord {
+    /// Joint torques to apply until the next step, N·m.
+    pub tau: [f32; NJ],
+    /// Mode after the step.
+    pub mode: ControlMode,
+    /// Transitions of the step (`t_s` is filled in by the [`Device`]).
+    pub transitions: Vec<TransitionRecord>,
+    /// `q_ref − q` per joint, rad (zero outside Hold and Track).
+    pub tracking_error: [f32; NJ],
+    /// S_H, kg·m²/s, when computed.
+    pub s_h: Option<f32>,
+    /// Completed gait cycles of the active table.
+    pub cycles: u32,
+    /// Instructions the step took on the target (processor in the loop).
+    pub instructions: Option<u32>,
+    /// Planned contacts and gait phase (s), for `STRIDER_EMULATE_TRACE`.
+    pub trace: Option<(u8, f32)>,
+}
+
+/// The firmware side of the emulator: the link's end (bytes of the emulated
+/// serial line) and the control step. Software in the loop is [`Sil`],
+/// processor in the loop [`pil::Pil`].
+pub trait Firmware {
+    /// Link bytes (one COBS frame, delimiter included) arriving at `now_us`.
+    fn receive(&mut self, now_us: u64, bytes: &[u8]);
+    /// The next frame (delimiter included) the firmware sends on the link.
+    fn transmit(&mut self) -> Option<Vec<u8>>;
+    /// One control step at the measurement `m` (its `t_us` is the step's time).
+    fn step(&mut self, m: &Measurement<NV>) -> anyhow::Result<StepRecord>;
+}
+
+/// Software in the loop: the firmware's controller and link built for the host.
+pub struct Sil {
+    link: Box<Link>,
+    end: Box<SerialEnd>,
+    ctl: Box<QuadrupedController>,
+}
+
+impl Sil {
+    /// The controller (law, gains per `opts`) in Idle and its link.
+    pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
+        let cfg = quadruped_link_config(opts.watchdog.as_micros() as u64, [0, 1, 0]).map_err(|e| anyhow::anyhow!("link config: {e:?}"))?;
+        let fw_model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
+        let mut config = ControlConfig::for_model(&fw_model);
+        if let Some(kd) = opts.kd {
+            config.kd = [kd; strider_shared::MAX_JOINTS];
+            config.damping = kd;
+        }
+        let mut ctl = quadruped_controller(Some(config)).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
+        ctl.set_law(opts.law);
+        Ok(Sil { link: Box::new(Link::new(cfg)), end: Box::new(SerialEnd::new()), ctl: Box::new(ctl) })
+    }
+}
+
+impl Firmware for Sil {
+    fn receive(&mut self, now_us: u64, bytes: &[u8]) {
+        self.end.receive(&mut self.link, now_us, bytes);
+    }
+    fn transmit(&mut self) -> Option<Vec<u8>> {
+        let mut out = vec![0u8; SERIAL_FRAME_MAX];
+        let n = self.end.transmit(&mut self.link, &mut out)?;
+        out.truncate(n);
+        Some(out)
+    }
+    fn step(&mut self, m: &Measurement<NV>) -> anyhow::Result<StepRecord> {
+        let out = self.ctl.step(&mut *self.link, m);
+        Ok(StepRecord {
+            tau: std::array::from_fn(|j| if j < out.n { out.tau.get(j).copied().unwrap_or(0.0) } else { 0.0 }),
+            mode: out.mode,
+            transitions: out
+                .transitions
+                .iter()
+                .map(|tr| TransitionRecord { t_s: 0.0, from: format!("{:?}", tr.from), to: format!("{:?}", tr.to), cause: format!("{:?}", tr.cause) })
+                .collect(),
+            tracking_error: std::array::from_fn(|j| out.tracking_error.get(j).copied().unwrap_or(0.0)),
+            s_h: out.s_h,
+            cycles: out.cycles,
+            instructions: None,
+            trace: Some((out.reference.contacts, out.phase)),
+        })
+    }
 }
 
 /// Torques shared between the device and the simulator's controller hook.
 type Torques = Rc<RefCell<[f64; NJ]>>;
 
 /// The firmware on the simulated line, with the robot it drives.
-pub struct Device {
-    link: Box<Link>,
-    end: Box<SerialEnd>,
-    ctl: Box<QuadrupedController>,
+pub struct Device<F: Firmware = Sil> {
+    fw: F,
     sim: Box<Simulator<{ crate::robots::NB }, { crate::robots::NV }>>,
     tau: Torques,
     delayed: VecDeque<Measurement<NV>>,
@@ -218,7 +339,7 @@ pub struct Log {
     /// Every transition.
     pub transitions: Vec<TransitionRecord>,
     /// Time of each transition into Damp, with its cause.
-    pub damp_at: Vec<(f64, Cause)>,
+    pub damp_at: Vec<(f64, String)>,
     /// Start time.
     pub start_s: Option<f64>,
     /// Torso x at start.
@@ -231,6 +352,10 @@ pub struct Log {
     pub mode: Option<ControlMode>,
     /// Frames sent by the firmware.
     pub frames_out: u64,
+    /// Mode and instruction count of every step the firmware measured.
+    pub instructions: Vec<(ControlMode, u32)>,
+    /// The firmware side failed (processor in the loop: QEMU gone or silent).
+    pub failed: Option<String>,
 }
 
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
@@ -240,8 +365,20 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 impl Device {
-    /// The standing robot with the firmware in Idle.
+    /// The standing robot with the firmware (software in the loop) in Idle.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
+        Device::with_firmware(Sil::new(opts)?, opts)
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &QuadrupedController {
+        &self.fw.ctl
+    }
+}
+
+impl<F: Firmware> Device<F> {
+    /// The standing robot driven by `fw`.
+    pub fn with_firmware(fw: F, opts: &EmulateOptions) -> anyhow::Result<Self> {
         let model: RobotModel = robot::quadruped_quaternion()?;
         let feet: Vec<(&str, ContactKind)> = robot::FEET.iter().map(|n| (*n, ContactKind::Point)).collect();
         let mut sim = Simulator::new(model, &feet, SimConfig::rk4(PERIOD_US as f64 * 1e-6))?;
@@ -253,19 +390,8 @@ impl Device {
             }
         });
         sim.set_state(0.0, &robot::standing_configuration_quaternion(), &[0.0; 18])?;
-        let cfg = quadruped_link_config(opts.watchdog.as_micros() as u64, [0, 1, 0]).map_err(|e| anyhow::anyhow!("link config: {e:?}"))?;
-        let fw_model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
-        let mut config = ControlConfig::for_model(&fw_model);
-        if let Some(kd) = opts.kd {
-            config.kd = [kd; strider_shared::MAX_JOINTS];
-            config.damping = kd;
-        }
-        let mut ctl = quadruped_controller(Some(config)).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
-        ctl.set_law(opts.law);
         Ok(Device {
-            link: Box::new(Link::new(cfg)),
-            end: Box::new(SerialEnd::new()),
-            ctl: Box::new(ctl),
+            fw,
             sim: Box::new(sim),
             tau,
             delayed: VecDeque::new(),
@@ -285,9 +411,9 @@ impl Device {
         &self.sim
     }
 
-    /// The controller.
-    pub fn controller(&self) -> &QuadrupedController {
-        &self.ctl
+    /// The firmware side.
+    pub fn firmware(&mut self) -> &mut F {
+        &mut self.fw
     }
 
     fn measure(&mut self, t_us: u64) -> Measurement<NV> {
@@ -320,21 +446,28 @@ impl Device {
         if self.nan_at_step == Some(self.steps) {
             m.q[7] = f32::NAN;
         }
-        let out = self.ctl.step(&mut *self.link, &m);
+        let out = match self.fw.step(&m) {
+            Ok(out) => out,
+            Err(e) => {
+                // the firmware is gone: no torques, no more steps asked of it
+                self.log.failed.get_or_insert_with(|| format!("step at t = {t_s:.3} s: {e:#}"));
+                self.tau.borrow_mut().fill(0.0);
+                self.steps += 1;
+                return;
+            }
+        };
+        if let Some(i) = out.instructions {
+            self.log.instructions.push((out.mode, i));
+        }
         for tr in out.transitions.iter() {
-            self.log.transitions.push(TransitionRecord {
-                t_s,
-                from: format!("{:?}", tr.from),
-                to: format!("{:?}", tr.to),
-                cause: format!("{:?}", tr.cause),
-            });
-            if tr.to == ControlMode::Damp {
+            self.log.transitions.push(TransitionRecord { t_s, ..tr.clone() });
+            if tr.to == "Damp" {
                 if std::env::var("STRIDER_EMULATE_DEBUG").is_ok() {
                     eprintln!("damp at {t_s}: {:?}: q {:?} v {:?} contacts {:?}", tr.cause, m.q, m.v, self.sim.contacts().iter().map(|c| c.mode).collect::<Vec<_>>());
                 }
-                self.log.damp_at.push((t_s, tr.cause));
+                self.log.damp_at.push((t_s, tr.cause.clone()));
             }
-            if tr.to == ControlMode::Track && tr.cause == Cause::Start {
+            if tr.to == "Track" && tr.cause == "Start" {
                 self.log.start_s = Some(t_s);
                 self.log.start_x = self.sim.q().first().copied().unwrap_or(0.0);
             }
@@ -355,11 +488,12 @@ impl Device {
         self.log.mode = Some(out.mode);
         if self.steps % 25 == 0 && std::env::var("STRIDER_EMULATE_TRACE").is_ok() {
             let c: String = self.sim.contacts().iter().map(|c| match c.mode { crate::sim::ContactMode::Free => '-', crate::sim::ContactMode::Stick => 'S', _ => '~' }).collect();
-            eprintln!("t {t_s:.3} x {:.4} z {:.4} contacts {c} planned {:04b} phase {:.3}", self.sim.q()[0], self.sim.q()[2], out.reference.contacts, out.phase);
+            let (planned, phase) = out.trace.unwrap_or((0, f32::NAN));
+            eprintln!("t {t_s:.3} x {:.4} z {:.4} contacts {c} planned {planned:04b} phase {phase:.3}", self.sim.q()[0], self.sim.q()[2]);
         }
         {
             let mut tau = self.tau.borrow_mut();
-            for (t, o) in tau.iter_mut().zip(out.tau.iter().take(out.n)) {
+            for (t, o) in tau.iter_mut().zip(out.tau.iter()) {
                 *t = if o.is_finite() { *o as f64 } else { 0.0 };
             }
         }
@@ -383,14 +517,12 @@ impl Device {
     }
 }
 
-impl SimDevice for Device {
+impl<F: Firmware> SimDevice for Device<F> {
     fn receive(&mut self, now_us: u64, f: &SimFrame) {
-        self.end.receive(&mut self.link, now_us, &f.data);
+        self.fw.receive(now_us, &f.data);
     }
     fn transmit(&mut self, _now_us: u64) -> Option<SimFrame> {
-        let mut out = vec![0u8; SERIAL_FRAME_MAX];
-        let n = self.end.transmit(&mut self.link, &mut out)?;
-        out.truncate(n);
+        let out = self.fw.transmit()?;
         self.log.frames_out += 1;
         Some(SimFrame { id: 0, data: out })
     }
@@ -400,17 +532,24 @@ impl SimDevice for Device {
 }
 
 /// The emulated rig: the medium with the device, and the host's transport on it.
-pub struct Rig {
+pub struct Rig<F: Firmware = Sil> {
     /// The medium (and through it the device).
-    pub sim: Sim<Device>,
+    pub sim: Sim<Device<F>>,
     /// The host's transport.
-    pub transport: SerialTransport<SimSerialPort<Device>, Sim<Device>>,
+    pub transport: SerialTransport<SimSerialPort<Device<F>>, Sim<Device<F>>>,
 }
 
 impl Rig {
-    /// A standing robot, the firmware Idle, faults per `opts`.
+    /// A standing robot, the firmware (software in the loop) Idle, faults per `opts`.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let dev = Device::new(opts)?;
+        Rig::with_firmware(Sil::new(opts)?, opts)
+    }
+}
+
+impl<F: Firmware> Rig<F> {
+    /// A standing robot driven by `fw`, faults per `opts`.
+    pub fn with_firmware(fw: F, opts: &EmulateOptions) -> anyhow::Result<Self> {
+        let dev = Device::with_firmware(fw, opts)?;
         let sim = Sim::new(Medium::Serial { baud: opts.baud }, dev, Duration::from_micros(PERIOD_US));
         let f = FaultConfig { drop: opts.loss, corrupt: opts.corrupt, ..FaultConfig::NONE };
         sim.set_faults(f, f, opts.seed);
@@ -449,9 +588,15 @@ fn drain(transport: &mut impl Transport) {
     while let Ok(Some(_)) = transport.recv(Duration::ZERO) {}
 }
 
-/// Runs `table` (or, with `stand_only`, only the standing pose) and reports.
+/// Runs `table` (or, with `stand_only`, only the standing pose) in software
+/// in the loop and reports.
 pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<EmulateReport> {
-    let mut rig = Rig::new(opts)?;
+    run_with(Sil::new(opts)?, table, opts)
+}
+
+/// Runs the scenario of [`run`] with the firmware side `fw`.
+pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<EmulateReport> {
+    let mut rig = Rig::with_firmware(fw, opts)?;
     let sim = rig.sim.clone();
     let uopts = UploadOptions { timeout: Duration::from_millis(100), max_retries: 20, keepalive: Duration::from_millis(5), ..UploadOptions::default() };
     let mut session = Session::new(&mut rig.transport);
@@ -505,6 +650,9 @@ pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<E
     let frames_retransmitted = session.retransmissions();
     drop(session);
     let counts = sim.fault_counts();
+    if let Some(e) = sim.with_device(|d| d.log.failed.clone()) {
+        anyhow::bail!("the firmware failed: {e}");
+    }
     let report = sim.with_device(|d| {
         let l = &d.log;
         let n = l.track_steps.max(1) as f64;
@@ -533,6 +681,8 @@ pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<E
             upload_s,
             injected_dropped: counts.iter().map(|c| c.dropped).sum(),
             injected_corrupted: counts.iter().map(|c| c.corrupted).sum(),
+            instructions_per_step: InstructionStats::of(l.instructions.iter().filter(|(m, _)| *m == ControlMode::Track).map(|(_, i)| *i)),
+            instructions_per_hold_step: InstructionStats::of(l.instructions.iter().filter(|(m, _)| *m == ControlMode::Hold).map(|(_, i)| *i)),
         }
     });
     Ok(report)
