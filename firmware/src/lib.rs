@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod energy;
 pub mod link;
 pub mod model;
+pub mod reduced;
 pub mod scalar;
 pub mod spatial;
 pub mod stability;
