@@ -97,18 +97,7 @@ struct Qemu {
 
 impl Drop for Qemu {
     fn drop(&mut self) {
-        // SIGTERM to `timeout`, which passes it on to QEMU (a SIGKILL would
-        // leave QEMU running, orphaned, until its own timeout)
-        let _ = Command::new("kill").arg("-TERM").arg(self.child.id().to_string()).status();
-        let t0 = Instant::now();
-        while t0.elapsed() < Duration::from_secs(5) {
-            if let Ok(Some(_)) = self.child.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        strider_host::emulate::pil::stop_under_timeout(&mut self.child);
     }
 }
 

@@ -3,13 +3,13 @@
 
 use embedded_io::{Read, ReadReady, Write};
 use strider_firmware::control::robot_bus::{decode_state, encode_torques, state_len, torque_len, TorqueFrame};
-use strider_firmware::control::QuadrupedController;
+use strider_firmware::control::{Controller, QuadrupedController};
 use strider_shared::serial::{encode, encoded_max, Decoder};
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 
 use crate::board::{ControlTimer, Robot};
-use strider_firmware::control::quadruped::NV;
+use strider_firmware::control::quadruped::{FOOT_FRAMES, NV};
 
 /// Step timing, in core clocks.
 #[derive(Clone, Copy, Debug, Default)]
@@ -29,8 +29,12 @@ pub struct StepTiming {
 /// `bus` ([`strider_firmware::control::robot_bus`]), the loop is in
 /// lock-step with the host: one step per state frame, at the frame's time
 /// (the link's watchdog too), answered by a torque frame with the step's
-/// instruction count (`clocks × instructions_per_clock`); the timer and
-/// `robot` are no longer used.
+/// instruction count (`clocks × instructions_per_clock`, the `ctl.step` call
+/// alone); the timer and `robot` are no longer used. On entering lock-step
+/// the controller starts afresh (step 0, Idle: the timer's steps before it
+/// are forgotten) with telemetry at every step, so the host scores every
+/// step; a step's link frames are written before its torque frame, so the
+/// host has them when the torques arrive.
 #[allow(clippy::too_many_arguments)]
 pub fn run<U, B, C, T, R>(
     mut uart: U,
@@ -70,6 +74,13 @@ where
             for &b in rx.get(..n).unwrap_or(&[]) {
                 let Some(Ok(state)) = bus_rx.feed(b) else { continue };
                 let Ok(m) = decode_state::<NV>(state) else { continue };
+                if lockstep.is_none() {
+                    let mut cfg = *ctl.config();
+                    cfg.telemetry_every = 1;
+                    if let Ok(fresh) = Controller::new(ctl.model().clone(), cfg, &FOOT_FRAMES) {
+                        *ctl = fresh;
+                    }
+                }
                 lockstep = Some(m.t_us);
                 let c0 = timer.clock_ticks();
                 let out = ctl.step(link, &m);
@@ -80,15 +91,16 @@ where
                 }
                 let mode = out.mode;
                 let reply = TorqueFrame { step: ctl.stats().steps, mode, tau, instructions: dt.saturating_mul(instructions_per_clock) };
+                // the link's answers and telemetry of this step go out first:
+                // the host reads them when the torque frame has arrived
+                while let Some(k) = serial.transmit(link, frame) {
+                    let _ = uart.write_all(frame.get(..k).unwrap_or(&[]));
+                }
                 let mut raw = [0u8; torque_len(12)];
                 if let Ok(k) = encode_torques(&reply, &mut raw) {
                     if let Ok(k) = encode(raw.get(..k).unwrap_or(&[]), &mut bus_tx) {
                         let _ = bus.write_all(bus_tx.get(..k).unwrap_or(&[]));
                     }
-                }
-                // the link's answers and telemetry of this step go out before the next
-                while let Some(k) = serial.transmit(link, frame) {
-                    let _ = uart.write_all(frame.get(..k).unwrap_or(&[]));
                 }
             }
         }

@@ -1,12 +1,14 @@
-//! `strider emulate`: the firmware (built for the host) against the simulator,
-//! through the real wire protocol over an emulated serial line.
+//! `strider emulate`: the firmware (built for the host, or with `--pil` the
+//! board firmware in QEMU) against the simulator, through the real wire
+//! protocol over an emulated serial line.
 
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use strider_firmware::control::Law;
 
-use crate::emulate::{run as emulate, EmulateOptions, EmulateReport};
+use crate::emulate::pil::{self, PilOptions};
+use crate::emulate::{run as emulate, EmulateOptions, EmulateReport, InstructionStats};
 use crate::gait::GaitTable;
 
 /// The torque law.
@@ -18,7 +20,7 @@ pub enum LawArg {
     Ct,
 }
 
-/// `strider emulate --gait FILE [--cycles N] [--loss P] [--corrupt P] [--mode pd|ct] [--json]`.
+/// `strider emulate --gait FILE [--pil [--board ELF]] [--cycles N] [--loss P] [--corrupt P] [--mode pd|ct] [--json]`.
 #[derive(Debug, Args)]
 pub struct EmulateArgs {
     /// The gait table (`.json` or postcard), e.g. examples/quadruped-trot.json.
@@ -57,9 +59,15 @@ pub struct EmulateArgs {
     /// Give the controller the simulated foot contacts instead of the table's.
     #[arg(long)]
     pub measured_contacts: bool,
-    /// Processor in the loop (QEMU): not implemented in this build.
+    /// Processor in the loop: the board firmware (firmware/board) in
+    /// qemu-system-arm (mps2-an500, -icount shift=0) instead of the firmware
+    /// built for the host; the report adds the board's instructions per step.
     #[arg(long)]
     pub pil: bool,
+    /// With --pil: the board firmware's ELF (default: build firmware/board
+    /// with cargo, or bring it up to date, and use its release binary).
+    #[arg(long, value_name = "ELF", requires = "pil")]
+    pub board: Option<PathBuf>,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -67,9 +75,6 @@ pub struct EmulateArgs {
 
 /// Runs `strider emulate`.
 pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
-    if a.pil {
-        anyhow::bail!("--pil (processor in the loop, the board firmware in QEMU) is not implemented in this build; run without --pil for software in the loop");
-    }
     for (name, p) in [("--loss", a.loss), ("--corrupt", a.corrupt)] {
         if !(0.0..=1.0).contains(&p) {
             anyhow::bail!("{name} must be a probability in [0, 1], got {p}");
@@ -92,7 +97,21 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         kd: if a.firmware_gains { None } else { Some(a.kd) },
         ..EmulateOptions::default()
     };
-    let r = emulate(Some(&table), &opts)?;
+    let r = if a.pil {
+        pil::check(&opts)?;
+        pil::qemu_version("qemu-system-arm")?;
+        let elf = match &a.board {
+            Some(e) => e.clone(),
+            None => pil::build_board()?,
+        };
+        let mut o = PilOptions::new(elf);
+        // wall-clock limit: generous against the control time run
+        let steps = (table.period as f64 * a.cycles as f64 + 1.0) * 1000.0;
+        o.wall_limit = std::time::Duration::from_secs_f64(120.0 + 0.05 * steps);
+        pil::run(Some(&table), &opts, &o)?
+    } else {
+        emulate(Some(&table), &opts)?
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -102,7 +121,8 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
 }
 
 fn print_report(a: &EmulateArgs, r: &EmulateReport) {
-    println!("emulate (software in the loop) {} — {:?}, {} cycles", a.gait.display(), a.mode, a.cycles);
+    let how = if a.pil { "processor in the loop, board firmware in QEMU" } else { "software in the loop" };
+    println!("emulate ({how}) {} — {:?}, {} cycles", a.gait.display(), a.mode, a.cycles);
     println!("  fell:               {}{}", r.fell, r.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default());
     println!("  distance walked:    {:.4} m (table: {:.4} m)", r.distance_m, r.planned_distance_m);
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);
@@ -117,6 +137,13 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     }
     println!("  frames sent:        {} (retransmitted {}; injected drops {}, corruptions {})", r.frames_sent, r.frames_retransmitted, r.injected_dropped, r.injected_corrupted);
     println!("  upload:             {:.3} s of control time", r.upload_s);
+    let instr = |what: &str, s: &Option<InstructionStats>| {
+        if let Some(s) = s {
+            println!("  instructions/step:  {what} mean {:.0} min {} max {} ({} steps)", s.mean, s.min, s.max, s.steps);
+        }
+    };
+    instr("Track", &r.instructions_per_step);
+    instr("Hold ", &r.instructions_per_hold_step);
     println!("  transitions:");
     for t in &r.transitions {
         println!("    {:8.3} s  {} -> {}  ({})", t.t_s, t.from, t.to, t.cause);

@@ -22,6 +22,7 @@
 //! in this process; [`pil::Pil`] is processor in the loop, the board firmware
 //! in QEMU, on the same plant, medium and scenario ([`run_with`]).
 
+pub mod pil;
 pub mod trot_table;
 
 use std::cell::RefCell;

@@ -1,0 +1,136 @@
+//! Processor in the loop: the board firmware in `qemu-system-arm -machine
+//! mps2-an500` tracks the shipped trot (examples/quadruped-trot.json) in
+//! lock-step with the simulator, and ends where software in the loop ends.
+//!
+//! Why the tolerance is tight: the board runs the same controller source as
+//! software in the loop, in f32 on both sides, with the same libm (the
+//! firmware's `Real` takes sin/cos/sqrt from the `libm` crate, not from the
+//! platform), IEEE-754 single precision on the Cortex-M7's FPU (round to
+//! nearest, no flush-to-zero by default) as on x86-64 SSE, and Rust does not
+//! fuse multiply-adds on its own. So each step's torques are expected to be
+//! the same bits, and the f64 simulator then integrates the same trajectory;
+//! the report's figures (distance, tracking error, S_H) are compared to 1e-9,
+//! which a single differing torque bit early in a 2000-step walk would exceed
+//! (the tracking errors react to a 1e-7 torque change within a few steps at
+//! this robot's 3e-5 kg·m² shank inertia).
+//!
+//! Needs `qemu-system-arm` (scripts/install-qemu.sh) and the
+//! `thumbv7em-none-eabihf` target: with `CI=true` a missing one fails the
+//! test with a message that says what to install, elsewhere the test is
+//! skipped with that message.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use strider_host::emulate::pil::{self, PilOptions};
+use strider_host::emulate::{run, EmulateOptions, EmulateReport};
+use strider_host::gait::GaitTable;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn skip_or_fail(msg: String) {
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and {msg}");
+    }
+    // straight to the process's stderr: libtest's capture would hide an eprintln
+    let _ = writeln!(std::io::stderr(), "SKIPPED (not CI): {msg}");
+}
+
+/// The board's ELF, or why it cannot be had.
+fn board() -> Result<PathBuf, String> {
+    pil::qemu_version("qemu-system-arm").map_err(|e| format!("{e:#}"))?;
+    pil::build_board().map_err(|e| format!("{e:#}"))
+}
+
+fn close(what: &str, a: f64, b: f64, tol: f64) {
+    assert!((a - b).abs() <= tol * (1.0 + a.abs().max(b.abs())), "{what}: SIL {a} vs PIL {b}");
+}
+
+fn compare(sil: &EmulateReport, pil: &EmulateReport) {
+    const TOL: f64 = 1e-9;
+    assert_eq!(sil.fell, pil.fell, "fell: SIL {:?} PIL {:?}", sil.fall_reason, pil.fall_reason);
+    close("distance_m", sil.distance_m, pil.distance_m, TOL);
+    close("final_height_m", sil.final_height_m, pil.final_height_m, TOL);
+    close("tracking_rms_all_rad", sil.tracking_rms_all_rad, pil.tracking_rms_all_rad, TOL);
+    for (j, (a, b)) in sil.tracking_rms_rad.iter().zip(&pil.tracking_rms_rad).enumerate() {
+        close(&format!("tracking_rms_rad[{j}]"), *a, *b, TOL);
+    }
+    for (j, (a, b)) in sil.tracking_max_rad.iter().zip(&pil.tracking_max_rad).enumerate() {
+        close(&format!("tracking_max_rad[{j}]"), *a, *b, TOL);
+    }
+    close("min_s_h", sil.min_s_h.unwrap(), pil.min_s_h.unwrap(), TOL);
+    assert_eq!(sil.track_steps, pil.track_steps);
+    assert_eq!(sil.cycles_completed, pil.cycles_completed);
+    assert_eq!(sil.start_s, pil.start_s);
+    assert_eq!(sil.frames_sent, pil.frames_sent, "the host's frames");
+    assert_eq!(sil.frames_retransmitted, pil.frames_retransmitted);
+    assert_eq!(sil.frames_received_from_firmware, pil.frames_received_from_firmware, "the firmware's frames");
+    let modes = |r: &EmulateReport| r.transitions.iter().map(|t| (t.t_s, t.from.clone(), t.to.clone(), t.cause.clone())).collect::<Vec<_>>();
+    assert_eq!(modes(sil), modes(pil));
+}
+
+/// The trot for five cycles (2.5 s of control time) with computed torque,
+/// the board in QEMU: not fallen, the same walk as software in the loop, and
+/// the board's instructions per control step.
+#[test]
+fn pil_trot_5_cycles_in_qemu_matches_sil() {
+    let elf = match board() {
+        Ok(e) => e,
+        Err(msg) => return skip_or_fail(msg),
+    };
+    let table = GaitTable::load(&root().join("examples/quadruped-trot.json")).unwrap();
+    let opts = EmulateOptions { cycles: 5, watchdog: pil::BOARD_WATCHDOG, ..EmulateOptions::default() };
+    let sil = run(Some(&table), &opts).unwrap();
+    let mut o = PilOptions::new(elf);
+    o.wall_limit = Duration::from_secs(300);
+    let t0 = Instant::now();
+    let pil = pil::run(Some(&table), &opts, &o).unwrap();
+    let wall = t0.elapsed();
+    eprintln!("SIL: {sil:?}\nPIL ({wall:?} wall): {pil:?}");
+    assert!(!pil.fell, "{:?}", pil.fall_reason);
+    assert_eq!(pil.final_mode, "Track");
+    assert!(pil.cycles_completed >= 5, "{}", pil.cycles_completed);
+    compare(&sil, &pil);
+    // every Track and Hold step was counted by the board, none in SIL
+    assert!(sil.instructions_per_step.is_none());
+    let track = pil.instructions_per_step.expect("instructions per Track step");
+    assert_eq!(track.steps, pil.track_steps);
+    let hold = pil.instructions_per_hold_step.expect("instructions per Hold step");
+    assert!(hold.steps > 50, "{hold:?}");
+    // the budget for the whole step on the quadruped
+    assert!(track.min > 5_000 && track.max < 60_000, "{track:?}");
+    // the JSON report has the key with --pil only
+    assert!(serde_json::to_value(&pil).unwrap().get("instructions_per_step").is_some());
+    assert!(serde_json::to_value(&sil).unwrap().get("instructions_per_step").is_none());
+}
+
+/// `--pil` with options the board was not built with is a named error,
+/// before QEMU or a build is needed.
+#[test]
+fn pil_refuses_options_the_board_was_not_built_with() {
+    use strider_host::cli::emulate::{run as cli, EmulateArgs, LawArg};
+    let args = |mode: LawArg, kd: f32, firmware_gains: bool| EmulateArgs {
+        gait: root().join("examples/quadruped-trot.json"),
+        cycles: 1,
+        loss: 0.0,
+        corrupt: 0.0,
+        mode,
+        noise_q: 0.0,
+        noise_v: 0.0,
+        delay: 0,
+        seed: 1,
+        kd,
+        firmware_gains,
+        measured_contacts: false,
+        pil: true,
+        board: Some(PathBuf::from("/nonexistent/strider-board")),
+        json: true,
+    };
+    for (a, named) in [(args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"), (args(LawArg::Ct, 0.05, false), "--kd"), (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains")] {
+        let err = cli(a).unwrap_err();
+        assert!(format!("{err:#}").contains(named), "{named}: {err:#}");
+    }
+}
