@@ -22,6 +22,18 @@ pub struct StepTiming {
     pub max: u32,
 }
 
+/// The controller afresh (step 0, Idle) with telemetry at every step.
+/// Not inlined: the new controller is built on this function's stack frame
+/// (≈ 33 KB), once, and not on the running loop's.
+#[inline(never)]
+fn restart_for_lockstep(ctl: &mut QuadrupedController) {
+    let mut cfg = *ctl.config();
+    cfg.telemetry_every = 1;
+    if let Ok(fresh) = Controller::new(ctl.model().clone(), cfg, &FOOT_FRAMES) {
+        *ctl = fresh;
+    }
+}
+
 /// Runs forever: receive, step on every tick, transmit. `console` gets a
 /// line of step timing every `report_every` steps (0: never).
 ///
@@ -75,11 +87,7 @@ where
                 let Some(Ok(state)) = bus_rx.feed(b) else { continue };
                 let Ok(m) = decode_state::<NV>(state) else { continue };
                 if lockstep.is_none() {
-                    let mut cfg = *ctl.config();
-                    cfg.telemetry_every = 1;
-                    if let Ok(fresh) = Controller::new(ctl.model().clone(), cfg, &FOOT_FRAMES) {
-                        *ctl = fresh;
-                    }
+                    restart_for_lockstep(ctl);
                 }
                 lockstep = Some(m.t_us);
                 let c0 = timer.clock_ticks();
