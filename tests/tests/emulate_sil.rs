@@ -48,10 +48,13 @@ fn emulate_standing_pose_is_held_for_1_5_s() {
     assert!(!r.fell && r.final_mode == "Hold" && r.final_height_m > 0.10, "{r:?}");
 }
 
-/// The trot's tracking bound. The table has zero feed-forward torque, so PD
-/// (kp = 6 N·m/rad) carries the weight by its error: about 0.3 N·m on a
-/// stance knee gives ~0.05 rad; swing adds the lag of kd/kp = 25 ms at the
-/// peak joint speed (~2.5 rad/s: ~0.06 rad). RMS bound 0.08 rad, max 0.2 rad.
+/// The trot's tracking bound. The table's feed-forward is the inverse
+/// dynamics of the planned motion, but the point feet do not move as planned
+/// (the swing feet stay on the ground at 6 mm clearance, see the report), so
+/// PD (kp = 6 N·m/rad) carries the difference by its error: ~0.3 N·m on a
+/// knee gives 0.05 rad; swing adds the lag of kd/kp ≈ 3 ms at the peak joint
+/// speed (~2.5 rad/s: ~0.01 rad). Measured: RMS 0.046, max 0.11 rad. Bounds
+/// RMS 0.08 rad, max 0.2 rad.
 const RMS_BOUND: f64 = 0.08;
 const MAX_BOUND: f64 = 0.2;
 
@@ -68,9 +71,10 @@ fn emulate_trot_20_cycles_pd_does_not_fall() {
     for (j, m) in r.tracking_max_rad.iter().enumerate() {
         assert!(*m < MAX_BOUND, "joint {j}: max {m}");
     }
-    // the table plans 2 cm per cycle of stance-foot travel; the point feet
-    // slip on the zero-feed-forward trot, so the distance walked is only bounded
-    // (no runaway, no backward drift beyond a stride)
+    // the table plans 2 cm per cycle of stance-foot travel; the swing feet
+    // do not leave the ground (6 mm clearance, the knee speed limit), so the
+    // distance walked is only bounded (no runaway, no backward drift beyond a
+    // stride): the trot does not walk yet
     assert!(r.planned_distance_m > 0.3 && r.planned_distance_m < 0.5, "{}", r.planned_distance_m);
     assert!(r.distance_m > -0.02 && r.distance_m < 1.5 * r.planned_distance_m, "{}", r.distance_m);
     assert!(r.min_s_h.is_some());
@@ -120,22 +124,87 @@ fn emulate_upload_with_loss_and_corruption_completes() {
     assert!(r.frames_retransmitted > 0);
     assert!(r.injected_dropped > 0);
     assert!(!r.fell);
+    // uploaded while standing: activated in Hold (every step is a boundary there), before Start
+    assert_eq!(r.activations.len(), 1, "{:?}", r.activations);
+    assert_eq!(r.activations[0].mode, "Hold");
+    assert!(r.activations[0].t_s < r.start_s.unwrap());
 }
 
-/// Fails today (see the report): computed torque leaves Hold after ~0.95 s
-/// and the trot after ~73 ms of tracking with `OutOfRange` (a joint beyond
-/// 4 × its speed limit), so it does not track better than PD yet. Run with
-/// `--ignored` to check a fix.
+/// A second table uploaded over a lossy link (10 % loss, 1 % corruption)
+/// while the first is walking: the upload completes and the firmware
+/// switches only at a cycle boundary of the first table.
 #[test]
-#[ignore = "computed torque leaves the trot in damping (OutOfRange) after ~73 ms; see the emulator report"]
+fn emulate_second_table_while_walking_switches_at_a_cycle_boundary() {
+    use strider_host::emulate::trot_table::{trot_table, TrotParams};
+    let table = trot();
+    let second = trot_table(&TrotParams { stride: 0.75 * TrotParams::default().stride, ..TrotParams::default() });
+    let (h, samples) = second.to_wire().unwrap();
+    // 2.6 periods into the gait: mid-cycle of the first table
+    let after = Duration::from_millis(1300);
+    let opts = EmulateOptions {
+        law: Law::PdFeedForward,
+        cycles: 8,
+        loss: 0.1,
+        corrupt: 0.01,
+        seed: 11,
+        second_upload: Some((after, h, samples)),
+        ..EmulateOptions::default()
+    };
+    let r = run(Some(&table), &opts).unwrap();
+    show("second upload", &r);
+    eprintln!("activations {:?}, second upload {:?}", r.activations, r.second_upload);
+    assert!(!r.fell, "{r:?}");
+    let began = r.second_upload.clone().expect("attempted").expect("the second upload completes");
+    assert!(r.frames_retransmitted > 0 && r.injected_dropped > 0);
+    assert_eq!(r.activations.len(), 2, "{:?}", r.activations);
+    let a = &r.activations[1];
+    assert_eq!(a.mode, "Track");
+    assert!(a.t_s > began, "activated at {} before the upload began at {began}", a.t_s);
+    // the old table's clock had just wrapped …
+    assert!(a.previous_phase_s.abs() < 1e-6, "old phase {} s", a.previous_phase_s);
+    // … and the switch is a whole number of the old table's periods after Start
+    let period = table.period as f64;
+    let k = (a.t_s - r.start_s.unwrap()) / period;
+    assert!((k - k.round()).abs() * period < 1.5e-3 && k.round() >= 1.0, "{k} periods after Start");
+    assert_eq!(a.previous_cycles as f64, k.round());
+    assert_eq!(r.final_mode, "Track");
+}
+
+/// A table with a NaN is refused, the refusal (NotFinite, with the sample)
+/// reaches the host, and the robot keeps walking on the old table.
+#[test]
+fn emulate_nan_table_is_refused_and_the_old_one_keeps_walking() {
+    let table = trot();
+    let (h, mut samples) = table.to_wire().unwrap();
+    samples[7].joints[4].q = f32::NAN;
+    let opts = EmulateOptions { law: Law::PdFeedForward, cycles: 3, second_upload: Some((Duration::from_millis(300), h, samples)), ..EmulateOptions::default() };
+    let r = run(Some(&table), &opts).unwrap();
+    show("nan table", &r);
+    let err = r.second_upload.clone().expect("attempted").expect_err("refused");
+    eprintln!("host: {err}");
+    assert!(err.contains("NotFinite"), "{err}");
+    assert!(err.contains('7'), "names the sample: {err}");
+    assert!(!r.fell, "{r:?}");
+    assert_eq!(r.final_mode, "Track");
+    assert!(r.cycles_completed >= 3);
+    assert_eq!(r.activations.len(), 1, "only the first table: {:?}", r.activations);
+    assert!(!r.transitions.iter().any(|t| t.to == "Damp"));
+}
+
+/// Computed torque against PD on the same table and seed, 20 cycles each.
+#[test]
 fn emulate_computed_torque_tracks_better_than_pd() {
     let table = trot();
-    let run_law = |law| run(Some(&table), &EmulateOptions { law, cycles: 4, ..EmulateOptions::default() }).unwrap();
+    let run_law = |law| run(Some(&table), &EmulateOptions { law, cycles: 20, ..EmulateOptions::default() }).unwrap();
     let (pd, ct) = (run_law(Law::PdFeedForward), run_law(Law::ComputedTorque));
     show("pd", &pd);
     show("ct", &ct);
-    assert!(!pd.fell && !ct.fell);
-    assert!(ct.tracking_rms_all_rad < pd.tracking_rms_all_rad, "ct {} pd {}", ct.tracking_rms_all_rad, pd.tracking_rms_all_rad);
+    for r in [&pd, &ct] {
+        assert!(!r.fell && r.final_mode == "Track" && r.cycles_completed >= 20, "{r:?}");
+    }
+    let max = |r: &EmulateReport| r.tracking_max_rad.iter().fold(0.0f64, |a, b| a.max(*b));
+    assert!(ct.tracking_rms_all_rad < pd.tracking_rms_all_rad, "rms: ct {} pd {}", ct.tracking_rms_all_rad, pd.tracking_rms_all_rad);
+    assert!(max(&ct) < max(&pd), "max: ct {} pd {}", max(&ct), max(&pd));
 }
 
 #[test]
@@ -145,4 +214,40 @@ fn emulate_computed_torque_standing_short() {
     show("stand CT", &r);
     assert!(!r.fell);
     assert_eq!(r.final_mode, "Hold");
+}
+
+/// Tuning aid (ignored): `STRIDER_TUNE="period=0.4 clearance=0.008 stride=0.03 law=ct cycles=6"`
+/// generates a trot with those parameters and runs it.
+#[test]
+#[ignore = "tuning aid, run by hand"]
+fn emulate_tune() {
+    use strider_host::emulate::trot_table::{trot_table, TrotParams};
+    let spec = std::env::var("STRIDER_TUNE").unwrap_or_default();
+    let mut p = TrotParams::default();
+    let mut opts = EmulateOptions { cycles: 6, ..EmulateOptions::default() };
+    for kv in spec.split_whitespace() {
+        let (k, v) = kv.split_once('=').unwrap();
+        let x: f64 = v.parse().unwrap_or(0.0);
+        match k {
+            "period" => p.period = x,
+            "samples" => p.samples = x as usize,
+            "stride" => p.stride = x,
+            "clearance" => p.clearance = x,
+            "height" => p.height = x,
+            "foot_x" => p.foot_x = x,
+            "ff" => p.feed_forward = x != 0.0,
+            "cycles" => opts.cycles = x as u32,
+            "law" => opts.law = if v == "ct" { Law::ComputedTorque } else { Law::PdFeedForward },
+            "noise" => (opts.noise_q, opts.noise_v) = (1e-3 * x, 1e-2 * x),
+            "delay" => opts.delay_steps = x as usize,
+            "mc" => opts.measured_contacts = x != 0.0,
+            _ => panic!("{k}"),
+        }
+    }
+    let t = trot_table(&p);
+    let worst = t.samples.iter().flat_map(|s| s.qd.iter().zip(t.joints.iter()).map(|(v, j)| v.abs() / j.qd_max)).fold(0.0f32, f32::max);
+    let ffmax = t.samples.iter().flat_map(|s| s.tau_ff.iter()).fold(0.0f32, |a, b| a.max(b.abs()));
+    eprintln!("{p:?}: |qd|/qd_max {worst:.3}, |tau_ff| max {ffmax:.3}");
+    let r = run(Some(&t), &opts).unwrap();
+    show("tune", &r);
 }

@@ -6,6 +6,22 @@
 //! 2. Inverse dynamics `τ = M a_des + nle` by RNEA (all `nv` rows).
 //! 3. The feet in contact carry the base rows: [`super::contact_forces`]
 //!    solves `J_baseᵀ λ = τ_base` and the joints get `τ_j − J_jᵀ λ`.
+//! 4. The decentralized PD of the reference (`K_p e + K_d ė`, the table's or
+//!    the controller's joint gains, times [`ControlConfig::ct_joint_pd`]) is
+//!    added in parallel.
+//!
+//! Why step 4: the acceleration feedback of step 1 becomes a torque through
+//! the model's inertia, and a swing shank of the quadruped has
+//! `I ≈ 3.2·10⁻⁵ kg·m²` about its knee, so `ct_kp = 900 /s²` is a stiffness of
+//! only 0.03 N·m/rad (the PD's is 6). Any load the model does not predict —
+//! a foot planned in swing that is still on the ground, a stance foot that
+//! has lifted, a contact-force split the ground does not take — then moves
+//! the light legs freely: measured in the emulator, the law without step 4
+//! left the trot after 74 ms with an abduction joint beyond 4× its speed
+//! limit. With step 4 the model supplies the torque the motion needs
+//! (gravity, inertia, the contact forces' share) and the joint PD only the
+//! correction, so it tracks better than PD alone on the same gains
+//! (`tests/tests/emulate_sil.rs`).
 //!
 //! The RNEA forward pass already has every joint transform; the world
 //! placements for the jacobians, the centre of mass and the momentum are
@@ -104,8 +120,11 @@ pub fn computed_torque<const NB: usize, const NV: usize>(
         *o = *t;
     }
     let forces = solve_and_apply(model, data, feet.get(..k).unwrap_or(&[]), &b, config.force_regularization, &mut full)?;
-    for (o, t) in tau.iter_mut().zip(full.iter().skip(6)).take(r.n) {
-        *o = *t;
+    let pd = config.ct_joint_pd;
+    let refs = r.q.iter().zip(r.qd.iter()).zip(r.kp.iter().zip(r.kd.iter()));
+    let meas = q.iter().skip(6).zip(v.iter().skip(6));
+    for ((o, t), ((qm, vm), ((qr, qdr), (kp, kd)))) in tau.iter_mut().zip(full.iter().skip(6)).zip(meas.zip(refs)).take(r.n) {
+        *o = *t + pd * (kp * (qr - qm) + kd * (qdr - vm));
     }
     Ok(forces)
 }

@@ -35,6 +35,10 @@ pub struct ControlConfig {
     pub ct_kp: f32,
     /// Computed torque: velocity feedback on the desired acceleration, 1/s (`2 ζ ω`).
     pub ct_kd: f32,
+    /// Computed torque: the weight of the decentralized joint PD (`kp`, `kd`
+    /// or the table's gains) added to the model's torques (0: pure computed
+    /// torque; see [`super::computed_torque`] for why the default is 1).
+    pub ct_joint_pd: f32,
     /// Computed torque: desired base angular acceleration `−k_p (φ, θ, 0) −
     /// k_d (φ̇, θ̇, ψ̇)` keeps the torso level, 1/s².
     pub base_kp: f32,
@@ -43,6 +47,9 @@ pub struct ControlConfig {
     /// Relative Tikhonov regularization of the contact-force solve (times the
     /// largest diagonal entry of `J_baseᵀ J_base`).
     pub force_regularization: f32,
+    /// Track entered from Hold: the reference blends from the held posture
+    /// to the table over this time, s (0: jump to the table's first sample).
+    pub track_blend_s: f32,
     /// Damping mode: `τ = −d q̇`, N·m·s/rad.
     pub damping: f32,
     /// Actuator characteristic lines (eq. 9), per actuated joint.
@@ -72,6 +79,21 @@ pub struct ControlConfig {
     pub telemetry_every: u32,
 }
 
+/// Default joint damping gain (PD `kd` and the damping mode's `d`),
+/// N·m·s/rad.
+///
+/// A rate gain on a joint is a discrete feedback `q̇ₙ₊₁ = q̇ₙ − (kd·dt/I) q̇ₙ₋ₖ`
+/// with `k` periods of measurement delay, `I` the inertia the joint moves.
+/// Without delay it is stable for `kd·dt/I < 2`, with one period of delay
+/// (`z² − z + kd·dt/I = 0`) only for `kd·dt/I < 1`. The lightest load is a
+/// swing shank of the quadruped about its knee, `I ≈ 3.2·10⁻⁵ kg·m²`, so at
+/// 1 kHz `kd < 0.064` (no delay) and `kd < 0.032` (one period). 0.02 gives
+/// `kd·dt/I ≈ 0.63`: a margin of 3.2 without delay and 1.6 with one period
+/// of delay; with `kp = 6` it is a damping ratio `kd / (2 √(kp I)) ≈ 0.7` on
+/// the shank. (The former 0.15 is `kd·dt/I ≈ 4.7`: unstable.) A heavier
+/// robot or a slower rate takes a larger `kd` in proportion to `I / dt`.
+pub const DEFAULT_KD: f32 = 0.02;
+
 impl ControlConfig {
     /// Defaults for a model with a floating base and `nv − 6` actuated joints:
     /// 1 kHz, computed torque, gains for a small (1-2 kg) quadruped, actuator
@@ -85,13 +107,15 @@ impl ControlConfig {
             rate_hz: 1000,
             law: Law::ComputedTorque,
             kp: [6.0; MAX_JOINTS],
-            kd: [0.15; MAX_JOINTS],
+            kd: [DEFAULT_KD; MAX_JOINTS],
             ct_kp: 900.0,
             ct_kd: 60.0,
+            ct_joint_pd: 1.0,
             base_kp: 100.0,
             base_kd: 20.0,
             force_regularization: 1e-4,
-            damping: 0.1,
+            track_blend_s: 0.1,
+            damping: DEFAULT_KD,
             actuators,
             tilt_max: 0.7,
             s_h_min: -0.05,

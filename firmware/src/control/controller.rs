@@ -148,6 +148,13 @@ pub struct Controller<const NB: usize, const NV: usize> {
     at_boundary: bool,
     hold_q: [f32; MAX_JOINTS],
     hold_contacts: u8,
+    /// Entry blend: `q_hold − q_table(0)` per joint, decaying over
+    /// `ControlConfig::track_blend_s` after a Start from Hold.
+    blend: [f32; MAX_JOINTS],
+    /// The blend offset is still to be taken (first Track step after Hold).
+    blend_pending: bool,
+    /// A blend is running.
+    blending: bool,
     fall: FallDetector,
     bad_steps: u16,
     out: StepOutput,
@@ -195,6 +202,9 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             at_boundary: true,
             hold_q: [0.0; MAX_JOINTS],
             hold_contacts: 0,
+            blend: [0.0; MAX_JOINTS],
+            blend_pending: false,
+            blending: false,
             fall: FallDetector::default(),
             bad_steps: 0,
             out: StepOutput::new(nj),
@@ -275,6 +285,8 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 self.clock.reset();
                 self.interp.reset();
                 self.fall.reset();
+                self.blend_pending = t.from == ControlMode::Hold && self.config.track_blend_s > 0.0;
+                self.blending = false;
             }
             _ => {}
         }
@@ -422,6 +434,38 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         }
     }
 
+    /// The entry blend after a Start from Hold: the reference starts at the
+    /// held posture and reaches the table's over `track_blend_s` (a quintic
+    /// smoothstep of the offset, so `q`, `q̇`, `q̈` are continuous), instead of
+    /// jumping to the table's first sample. A jump of a few centirad on a
+    /// light leg drives it beyond its speed limit under PD (ω ≈ 430 rad/s on
+    /// the quadruped's shank).
+    fn blend_reference(&mut self, r: &mut Reference) {
+        if self.blend_pending {
+            self.blend_pending = false;
+            self.blending = true;
+            for (b, (h, q)) in self.blend.iter_mut().zip(self.hold_q.iter().zip(r.q.iter())).take(r.n) {
+                *b = h - q;
+            }
+        }
+        let tb = self.config.track_blend_s;
+        let elapsed = self.clock.phase();
+        if !self.blending || self.clock.cycles() > 0 || elapsed >= tb {
+            self.blending = false;
+            return;
+        }
+        let x = elapsed / tb;
+        // w = 1 − (10x³ − 15x⁴ + 6x⁵)
+        let w = 1.0 - x * x * x * (10.0 + x * (-15.0 + 6.0 * x));
+        let dw = -30.0 * x * x * (1.0 - x) * (1.0 - x) / tb;
+        let ddw = -60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (tb * tb);
+        for (((q, qd), qdd), b) in r.q.iter_mut().zip(r.qd.iter_mut()).zip(r.qdd.iter_mut()).zip(self.blend.iter()).take(r.n) {
+            *q += w * b;
+            *qd += dw * b;
+            *qdd += ddw * b;
+        }
+    }
+
     fn track<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), Cause> {
         let n = self.nj;
         let mut r = if self.mode == ControlMode::Hold {
@@ -432,6 +476,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             if !self.interp.sample(table, self.clock.phase(), &self.config.kp, &self.config.kd, &mut r) || r.n != n {
                 return Err(Cause::Internal);
             }
+            self.blend_reference(&mut r);
             r
         };
         if let Some(c) = m.contacts {

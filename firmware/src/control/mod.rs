@@ -7,7 +7,7 @@
 //! PD with the table's feed-forward torque ([`pd`], Fig. 5) or centralized
 //! computed torque with the model ([`computed_torque`], Fig. 6: RNEA with the
 //! contact forces of a small least-squares solve, [`contact_forces`], that
-//! respects the unactuated base rows), clamps them by the actuator line and
+//! respects the unactuated base rows, plus the joint PD in parallel), clamps them by the actuator line and
 //! the torque limits ([`limits`]), computes S_H and the ZMP ([`stability`]),
 //! watches for faults ([`monitor`]) and reports ([`telemetry`]). Everything is
 //! `f32`, allocation-free and panic-free.

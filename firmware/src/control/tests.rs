@@ -113,9 +113,11 @@ fn standing() -> [f32; quadruped::NV] {
 #[test]
 fn computed_torque_respects_the_base_rows() {
     // M a + nle − Jᵀλ has (nearly) zero base rows: the contact forces carry the
-    // base; with four feet the residual is the regularization's only
+    // base; with four feet the residual is the regularization's only (the
+    // model part alone: no parallel joint PD)
     let model = quadruped::model::<f32>().unwrap();
-    let config = ControlConfig::for_model(&model);
+    let mut config = ControlConfig::for_model(&model);
+    config.ct_joint_pd = 0.0;
     let mut data = Data::new();
     let q = standing();
     let mut v = [0.0f32; quadruped::NV];
@@ -141,6 +143,14 @@ fn computed_torque_respects_the_base_rows() {
         }
         for j in 0..12 {
             assert!((tau[j] - (full[6 + j] - jt_lambda[6 + j])).abs() < 1e-4);
+        }
+        // the parallel joint PD adds exactly kp e + kd ė
+        let with_pd = ControlConfig { ct_joint_pd: 1.0, ..config };
+        let mut tau_pd = [0.0f32; MAX_JOINTS];
+        computed_torque(&model, &mut data, &with_pd, &r, &q, &v, &quadruped::FOOT_FRAMES, &mut tau_pd).unwrap();
+        for j in 0..12 {
+            let pd = r.kp[j] * (r.q[j] - q[6 + j]) + r.kd[j] * (r.qd[j] - v[6 + j]);
+            assert!((tau_pd[j] - tau[j] - pd).abs() < 1e-4, "joint {j}: {} vs {pd}", tau_pd[j] - tau[j]);
         }
     }
     // the chained placements equal forward kinematics'
@@ -235,4 +245,19 @@ fn no_foot_pulls_on_the_ground() {
     assert!(f.iter().all(|(_, l)| l.z >= 0.0), "{:?}", f.lambda);
     assert!(f.iter().any(|(_, l)| l.z == 0.0 && l.x == 0.0), "a foot was dropped: {:?}", f.lambda);
     assert!(tau.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn default_kd_is_stable_on_the_lightest_joint_with_one_period_of_delay() {
+    // the shank about the knee axis (y): I_com,yy + m (com_x² + com_z²)
+    let model = quadruped::model::<f32>().unwrap();
+    let config = ControlConfig::for_model(&model);
+    let shank = &model.bodies[2].inertia;
+    let c = shank.com;
+    let i = shank.inertia_com.col(1).y + shank.mass * (c.x * c.x + c.z * c.z);
+    assert!((i - 3.2e-5).abs() < 0.2e-5, "I = {i}");
+    let k = config.kd[0] * config.dt() / i;
+    // stable with one period of delay below 1; keep a margin of 1.5
+    assert!(k < 1.0 / 1.5, "kd·dt/I = {k}");
+    assert!(config.damping * config.dt() / i < 1.0 / 1.5);
 }

@@ -39,6 +39,7 @@ use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_
 use strider_firmware::dynamics::ContactKind;
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
+use strider_shared::gait::{Sample, TableHeader};
 use strider_shared::msg::HostMsg;
 
 use crate::gait::GaitTable;
@@ -90,18 +91,26 @@ pub struct EmulateOptions {
     /// Do not upload or start: only hold the standing pose for `stand_s`.
     pub stand_only: bool,
     /// Joint PD derivative gain and damping-mode coefficient (N·m·s/rad) the
-    /// firmware is configured with; `None`: the firmware's defaults (kd 0.15,
-    /// damping 0.1), which are unstable at 1 kHz on a free-swinging shank of
-    /// this quadruped (I ≈ 3.2e-5 kg·m² about the knee: kd·dt/I ≈ 4.7 > 2).
+    /// firmware is configured with; `None`: the firmware's defaults
+    /// (`control::config::DEFAULT_KD`, 0.02 for both, stable at 1 kHz on the
+    /// quadruped's shank with one period of delay: kd·dt/I ≈ 0.63 < 1).
     pub kd: Option<f32>,
     /// Give the controller the simulator's foot contacts (a contact sensor)
     /// instead of the table's planned ones.
     pub measured_contacts: bool,
+    /// Changes the firmware's configuration after `kd` is applied (gains,
+    /// monitors), e.g. for a test of one setting.
+    pub configure: Option<fn(&mut ControlConfig)>,
+    /// Upload a second table (wire form, unchecked by the host: a table the
+    /// firmware must refuse can be sent) this long after `Start`, while
+    /// tracking; the result is [`EmulateReport::second_upload`].
+    pub second_upload: Option<(Duration, TableHeader, Vec<Sample>)>,
 }
 
-/// A derivative gain that is stable at 1 kHz on the quadruped's shank
-/// (kd·dt/I ≈ 0.6, damping ratio ≈ 0.7 with kp = 6).
-pub const STABLE_KD: f32 = 0.02;
+/// The derivative gain the CLI passes by default: the firmware's default
+/// (kd·dt/I ≈ 0.63 on the quadruped's shank at 1 kHz, damping ratio ≈ 0.7
+/// with kp = 6; see `control::config::DEFAULT_KD`).
+pub const STABLE_KD: f32 = strider_firmware::control::config::DEFAULT_KD;
 
 impl Default for EmulateOptions {
     fn default() -> Self {
@@ -123,6 +132,8 @@ impl Default for EmulateOptions {
             stand_only: false,
             kd: Some(STABLE_KD),
             measured_contacts: false,
+            configure: None,
+            second_upload: None,
         }
     }
 }
@@ -185,6 +196,12 @@ pub struct EmulateReport {
     pub injected_dropped: u64,
     /// See `injected_dropped`.
     pub injected_corrupted: u64,
+    /// Tables the firmware activated, in order (software in the loop).
+    pub activations: Vec<ActivationRecord>,
+    /// The second upload's outcome (`EmulateOptions::second_upload`): `Ok`
+    /// with the control time it began, s, or the host's error (a refusal
+    /// names the firmware's reason).
+    pub second_upload: Option<Result<f64, String>>,
     /// Processor in the loop: instructions per control step in Track, as the
     /// board measured them (absent in software in the loop).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -192,6 +209,22 @@ pub struct EmulateReport {
     /// Processor in the loop: instructions per control step in Hold.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub instructions_per_hold_step: Option<InstructionStats>,
+}
+
+/// A table activation as the firmware made it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ActivationRecord {
+    /// Control time of the step that activated it, s.
+    pub t_s: f64,
+    /// Upload id.
+    pub upload_id: u16,
+    /// Mode at that step (before the step's transitions).
+    pub mode: String,
+    /// The gait clock after the previous step: time within the old table's
+    /// period, s (0 at a cycle boundary).
+    pub previous_phase_s: f64,
+    /// Completed cycles of the old table after the previous step.
+    pub previous_cycles: u32,
 }
 
 /// Instruction counts of the firmware's control steps (processor in the loop).
@@ -252,6 +285,11 @@ pub trait Firmware {
     fn transmit(&mut self) -> Option<Vec<u8>>;
     /// One control step at the measurement `m` (its `t_us` is the step's time).
     fn step(&mut self, m: &Measurement<NV>) -> anyhow::Result<StepRecord>;
+    /// The upload id of a table the last step activated, if it is known
+    /// (software in the loop: the controller's output).
+    fn activated(&self) -> Option<u16> {
+        None
+    }
 }
 
 /// Software in the loop: the firmware's controller and link built for the host.
@@ -270,6 +308,9 @@ impl Sil {
         if let Some(kd) = opts.kd {
             config.kd = [kd; strider_shared::MAX_JOINTS];
             config.damping = kd;
+        }
+        if let Some(f) = opts.configure {
+            f(&mut config);
         }
         let mut ctl = quadruped_controller(Some(config)).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
         ctl.set_law(opts.law);
@@ -303,6 +344,9 @@ impl Firmware for Sil {
             instructions: None,
             trace: Some((out.reference.contacts, out.phase)),
         })
+    }
+    fn activated(&self) -> Option<u16> {
+        self.ctl.output().activated.map(|id| id.upload_id)
     }
 }
 
@@ -357,6 +401,10 @@ pub struct Log {
     pub instructions: Vec<(ControlMode, u32)>,
     /// The firmware side failed (processor in the loop: QEMU gone or silent).
     pub failed: Option<String>,
+    /// Table activations.
+    pub activations: Vec<ActivationRecord>,
+    last_phase: f64,
+    last_cycles: u32,
 }
 
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
@@ -460,6 +508,12 @@ impl<F: Firmware> Device<F> {
         if let Some(i) = out.instructions {
             self.log.instructions.push((out.mode, i));
         }
+        if let Some(upload_id) = self.fw.activated() {
+            let mode = out.transitions.first().map_or_else(|| format!("{:?}", out.mode), |t| t.from.clone());
+            self.log.activations.push(ActivationRecord { t_s, upload_id, mode, previous_phase_s: self.log.last_phase, previous_cycles: self.log.last_cycles });
+        }
+        self.log.last_phase = out.trace.map_or(0.0, |t| t.1 as f64);
+        self.log.last_cycles = out.cycles;
         for tr in out.transitions.iter() {
             self.log.transitions.push(TransitionRecord { t_s, ..tr.clone() });
             if tr.to == "Damp" {
@@ -620,6 +674,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
     beat(&mut session, &mut counter, stand)?;
     let mut upload_s = 0.0;
     let mut planned = 0.0;
+    let mut second = None;
     if let (Some(table), false) = (table, opts.stand_only) {
         let (header, samples) = table.to_wire()?;
         let t0 = session.transport().now();
@@ -633,6 +688,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         let run_for = Duration::from_secs_f64(period * opts.cycles as f64);
         planned = planned_distance_per_cycle(table) * opts.cycles as f64;
         let start = session.transport().now();
+        let end = start + run_for;
         if let Some(n) = opts.nan_after_start {
             let at = (start + n).as_micros() as u64 / PERIOD_US;
             sim.with_device(|d| d.nan_at_step = Some(at));
@@ -644,7 +700,17 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
                 sim.reconfigure_faults(cut, cut);
                 beat(&mut session, &mut counter, run_for - c)?;
             }
-            _ => beat(&mut session, &mut counter, run_for)?,
+            _ => match &opts.second_upload {
+                Some((after, header, samples)) if *after < run_for => {
+                    beat(&mut session, &mut counter, *after)?;
+                    let t0 = session.transport().now();
+                    let r = session.upload(header, samples, &uopts, &mut |_, _| {});
+                    second = Some(r.map(|_| t0.as_secs_f64()).map_err(|e| e.to_string()));
+                    let left = end.saturating_sub(session.transport().now());
+                    beat(&mut session, &mut counter, left)?;
+                }
+                _ => beat(&mut session, &mut counter, run_for)?,
+            },
         }
     }
     let frames_sent = session.transport().counters().frames_sent;
@@ -684,6 +750,8 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             injected_corrupted: counts.iter().map(|c| c.corrupted).sum(),
             instructions_per_step: InstructionStats::of(l.instructions.iter().filter(|(m, _)| *m == ControlMode::Track).map(|(_, i)| *i)),
             instructions_per_hold_step: InstructionStats::of(l.instructions.iter().filter(|(m, _)| *m == ControlMode::Hold).map(|(_, i)| *i)),
+            activations: l.activations.clone(),
+            second_upload: second.clone(),
         }
     });
     Ok(report)

@@ -9,13 +9,16 @@
 //! half-sine arch `clearance` high. The flexion and knee angles come from
 //! [`leg_below_hip`] (the leg's length hip-to-foot) plus the rotation of the
 //! hip that puts the foot at its `x`; abduction stays zero. `qd` is the exact
-//! derivative by a central difference of the same continuous curve; the
-//! feed-forward torque is zero (the firmware's PD gains or computed torque
-//! carry the weight). Limits are the firmware's actuator limits.
+//! derivative by a central difference of the same continuous curve. The
+//! feed-forward torque is the inverse dynamics of the planned motion with the
+//! stance feet's forces ([`feed_forward`]), so PD need not carry the weight by
+//! its error. Limits are the firmware's actuator limits.
 
 use crate::gait::{GaitTable, HostSample, JointSpec};
 use crate::robots::quadruped::{legs, leg_below_hip, STANDING_HEIGHT};
-use strider_firmware::control::{quadruped, quadruped_link_config};
+use strider_firmware::control::computed_torque::computed_torque;
+use strider_firmware::control::{quadruped, quadruped_link_config, ControlConfig, Reference};
+use strider_firmware::model::Data;
 use strider_shared::schema::SCHEMA_HASH;
 use strider_shared::FORMAT_VERSION;
 
@@ -32,11 +35,28 @@ pub struct TrotParams {
     pub clearance: f64,
     /// Hip height, m.
     pub height: f64,
+    /// Centre of each foot's path ahead of its hip, m. 0 by default: the
+    /// centre of mass is 1 cm ahead of the hips' centre (the head), and
+    /// moving the feet under it (so the diagonals' support lines pass through
+    /// it) made the trot fall in the emulator within 1-2 s under both laws
+    /// (measured with `emulate_tune`), against 8+ cycles without it.
+    pub foot_x: f64,
+    /// Feed-forward torques from the inverse dynamics of the planned motion
+    /// ([`feed_forward`]); `false`: zero.
+    pub feed_forward: bool,
 }
 
 impl Default for TrotParams {
     fn default() -> Self {
-        TrotParams { period: 0.5, samples: 50, stride: 0.02, clearance: 0.006, height: STANDING_HEIGHT }
+        TrotParams {
+            period: 0.5,
+            samples: 50,
+            stride: 0.02,
+            clearance: 0.006,
+            height: STANDING_HEIGHT,
+            foot_x: 0.0,
+            feed_forward: true,
+        }
     }
 }
 
@@ -49,11 +69,16 @@ pub fn foot_path(p: &TrotParams, s: f64) -> (f64, f64, bool) {
     let s = s.rem_euclid(1.0);
     if s < 0.5 {
         let u = s / 0.5;
-        (p.stride * (0.5 - u), -p.height, true)
+        (p.foot_x + p.stride * (0.5 - u), -p.height, true)
     } else {
         let u = (s - 0.5) / 0.5;
-        // forward swing: cosine blend in x, sin² arch in z (zero vertical speed at lift-off and touchdown)
-        let x = -p.stride * 0.5 * (std::f64::consts::PI * u).cos();
+        // forward swing: in x the cubic Hermite from −stride/2 to +stride/2
+        // whose end slopes are the stance's (−stride per half period), so the
+        // foot's velocity is continuous at lift-off and touchdown (finite
+        // joint accelerations for the feed-forward); in z a sin² arch (zero
+        // vertical speed at lift-off and touchdown)
+        let (h00, h10, h01, h11) = (2.0 * u * u * u - 3.0 * u * u + 1.0, u * u * u - 2.0 * u * u + u, -2.0 * u * u * u + 3.0 * u * u, u * u * u - u * u);
+        let x = p.foot_x + p.stride * (-0.5 * h00 - h10 + 0.5 * h01 - h11);
         (x, -p.height + p.clearance * (std::f64::consts::PI * u).sin().powi(2), false)
     }
 }
@@ -73,6 +98,50 @@ pub fn joint_angles(p: &TrotParams, t: f64) -> [f64; 12] {
     q
 }
 
+/// Planned contacts at time `t` in the period (bit `k`: foot `k`).
+pub fn contacts(p: &TrotParams, t: f64) -> u8 {
+    (0..4).filter(|k| foot_path(p, t / p.period + PHASE_OFFSET[*k]).2).fold(0u8, |a, k| a | (1 << k))
+}
+
+/// The feed-forward joint torques (N·m) at time `t` in the period: the
+/// inverse dynamics of the planned motion — the torso level at `height`,
+/// moving forward at `stride / period` (what the stance feet's travel
+/// relative to the hips means when they do not slip), the joints on the
+/// table's `q`, `q̇`, `q̈` (central differences of [`joint_angles`]) — with
+/// the stance feet's forces from the firmware's own minimum-norm solve of
+/// the base rows ([`computed_torque`] with every feedback gain zero). With
+/// two feet down the moment about the line through them is not carried (no
+/// pair of point forces makes it): that residual is what [`TrotParams::foot_x`]
+/// keeps small.
+pub fn feed_forward(p: &TrotParams, t: f64) -> [f64; 12] {
+    let h = 1e-4;
+    let (q0, qa, qb) = (joint_angles(p, t), joint_angles(p, t + h), joint_angles(p, t - h));
+    let Ok(model) = quadruped::model::<f32>() else { return [0.0; 12] };
+    let mut config = ControlConfig::for_model(&model);
+    (config.ct_kp, config.ct_kd, config.base_kp, config.base_kd, config.ct_joint_pd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut r = Reference::new();
+    r.n = 12;
+    r.contacts = contacts(p, t);
+    let mut q = [0.0f32; quadruped::NV];
+    let mut v = [0.0f32; quadruped::NV];
+    q[0] = (p.stride * t / p.period) as f32;
+    q[2] = p.height as f32;
+    v[0] = (p.stride / p.period) as f32;
+    for j in 0..12 {
+        r.q[j] = q0[j] as f32;
+        r.qd[j] = ((qa[j] - qb[j]) / (2.0 * h)) as f32;
+        r.qdd[j] = ((qa[j] - 2.0 * q0[j] + qb[j]) / (h * h)) as f32;
+        q[6 + j] = r.q[j];
+        v[6 + j] = r.qd[j];
+    }
+    let mut data: Box<Data<f32, { quadruped::NB }, { quadruped::NV }>> = Box::default();
+    let mut tau = [0.0f32; strider_shared::MAX_JOINTS];
+    if computed_torque(&model, &mut data, &config, &r, &q, &v, &quadruped::FOOT_FRAMES, &mut tau).is_err() {
+        return [0.0; 12];
+    }
+    std::array::from_fn(|j| tau[j] as f64)
+}
+
 /// The trot table with `p`.
 pub fn trot_table(p: &TrotParams) -> GaitTable {
     let cfg = quadruped_link_config(0, [0, 1, 0]).expect("the built-in quadruped builds");
@@ -87,15 +156,17 @@ pub fn trot_table(p: &TrotParams) -> GaitTable {
             let t = p.period * i as f64 / p.samples as f64;
             let q = joint_angles(p, t);
             let (a, b) = (joint_angles(p, t + h), joint_angles(p, t - h));
-            let contacts = (0..4).map(|k| foot_path(p, t / p.period + PHASE_OFFSET[k]).2).collect();
+            let c = contacts(p, t);
+            let ff = if p.feed_forward { feed_forward(p, t) } else { [0.0; 12] };
+            let limit = |j: usize| cfg.actuator_limits.get(j).map_or(f32::INFINITY, |l| l.tau_max);
             HostSample {
                 t: t as f32,
                 q: q.iter().map(|x| *x as f32).collect(),
                 qd: a.iter().zip(b.iter()).map(|(a, b)| ((a - b) / (2.0 * h)) as f32).collect(),
-                tau_ff: vec![0.0; 12],
+                tau_ff: ff.iter().enumerate().map(|(j, x)| (*x as f32).clamp(-limit(j), limit(j))).collect(),
                 kp: None,
                 kd: None,
-                contacts,
+                contacts: (0..4).map(|k| c & (1 << k) != 0).collect(),
             }
         })
         .collect();
@@ -114,9 +185,10 @@ pub fn trot_table(p: &TrotParams) -> GaitTable {
 
 /// The note written into the example file's `generator` field (ignored by the loader).
 pub const GENERATOR_NOTE: &str = "constructed by strider_host::emulate::trot_table::trot_table(&TrotParams::default()) \
-(regenerate: STRIDER_WRITE_EXAMPLES=1 cargo test -p strider-host emulate::trot_table): diagonal trot FL+HR / FR+HL, \
-duty 0.5, period 0.5 s (50 samples), stride 0.02 m per cycle, 0.006 m swing clearance (sin² arch; more exceeds the 2.84 rad/s knee speed limit at this period), feet placed by leg IK (robots::quadruped::leg_below_hip), \
-tau_ff zero (PD gains or computed torque carry the weight)";
+(regenerate: STRIDER_WRITE_EXAMPLES=1 cargo test -p strider-host --lib emulate::trot_table): diagonal trot FL+HR / FR+HL, \
+duty 0.5, period 0.5 s (50 samples), stride 0.02 m per cycle, 0.006 m swing clearance (sin² arch; more exceeds the 2.84 rad/s knee speed limit at this period), \
+swing x a cubic Hermite matching the stance foot speed at lift-off and touchdown, feet placed by leg IK (robots::quadruped::leg_below_hip), \
+tau_ff the inverse dynamics of the planned motion (torso level at 0.12 m moving at stride/period) with the stance feet's minimum-norm contact forces (firmware computed_torque, gains zero)";
 
 /// The example file's JSON: the table plus a `generator` field.
 pub fn example_json() -> String {
@@ -149,6 +221,29 @@ mod tests {
         }
         let on_disk = GaitTable::load(example_path()).expect("examples/quadruped-trot.json loads");
         assert_eq!(on_disk, t, "examples/quadruped-trot.json is stale: regenerate it");
+    }
+
+    #[test]
+    fn emulate_trot_feed_forward_carries_the_stance_and_stays_within_limits() {
+        let p = TrotParams::default();
+        let t = trot_table(&p);
+        // nothing clamped: every feed-forward strictly inside its limit
+        for s in &t.samples {
+            for (ff, j) in s.tau_ff.iter().zip(t.joints.iter()) {
+                assert!(ff.abs() < 0.9 * j.tau_max, "{ff} at t = {}", s.t);
+            }
+        }
+        // at t = period/8 FL and HR stand, FR and HL swing: the stance knees
+        // carry the weight (~0.1 N·m each on this 1.5 kg robot), a swing
+        // knee only its light shank
+        let ff = feed_forward(&p, p.period / 8.0);
+        assert_eq!(contacts(&p, p.period / 8.0), 0b1001);
+        for k in [2, 11] {
+            assert!(ff[k].abs() > 0.05, "stance knee {k}: {}", ff[k]);
+        }
+        for k in [5, 8] {
+            assert!(ff[k].abs() < 0.2 * ff[2].abs().min(ff[11].abs()), "swing knee {k}: {} vs {:?}", ff[k], ff);
+        }
     }
 
     #[test]
