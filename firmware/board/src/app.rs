@@ -42,7 +42,8 @@ fn restart_for_lockstep(ctl: &mut QuadrupedController) {
 /// lock-step with the host: one step per state frame, at the frame's time
 /// (the link's watchdog too), answered by a torque frame with the step's
 /// instruction count (`clocks × instructions_per_clock`, the `ctl.step` call
-/// alone); the timer and `robot` are no longer used. On entering lock-step
+/// alone, on the timer's counter with its interrupt off, so that the counts
+/// repeat exactly); the timer's ticks and `robot` are no longer used. On entering lock-step
 /// the controller starts afresh (step 0, Idle: the timer's steps before it
 /// are forgotten) with telemetry at every step, so the host scores every
 /// step; a step's link frames are written before its torque frame, so the
@@ -88,11 +89,12 @@ where
                 let Ok(m) = decode_state::<NV>(state) else { continue };
                 if lockstep.is_none() {
                     restart_for_lockstep(ctl);
+                    timer.quiet();
                 }
                 lockstep = Some(m.t_us);
-                let c0 = timer.clock_ticks();
+                let c0 = timer.counter();
                 let out = ctl.step(link, &m);
-                let dt = (timer.clock_ticks() - c0) as u32;
+                let dt = timer.counter_elapsed(c0, timer.counter());
                 let mut tau = [0.0f32; 12];
                 for (o, t) in tau.iter_mut().zip(out.tau.iter()) {
                     *o = *t;
@@ -115,10 +117,10 @@ where
         if lockstep.is_none() && timer.tick() {
             let t_us = timer.now_us();
             let m = robot.measure(t_us);
-            let c0 = timer.clock_ticks();
+            let c0 = timer.counter();
             let out = ctl.step(link, &m);
             robot.actuate(out.tau.get(..out.n).unwrap_or(&[]));
-            let dt = (timer.clock_ticks() - c0) as u32;
+            let dt = timer.counter_elapsed(c0, timer.counter());
             timing.steps = timing.steps.wrapping_add(1);
             timing.last = dt;
             timing.max = timing.max.max(dt);

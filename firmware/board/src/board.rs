@@ -11,8 +11,17 @@ pub trait ControlTimer {
     fn tick(&mut self) -> bool;
     /// Monotonic time, µs.
     fn now_us(&self) -> u64;
-    /// Monotonic core clocks (for step timing).
-    fn clock_ticks(&self) -> u64;
+    /// Stops the periodic interrupt, the counter keeps running (lock-step:
+    /// the host paces the loop, and no interrupt lands inside a timed step).
+    fn quiet(&mut self);
+    /// The raw counter of core clocks (for step timing; with
+    /// [`ControlTimer::counter_elapsed`]).
+    fn counter(&self) -> u32;
+    /// Core clocks from the [`ControlTimer::counter`] reading `start` to
+    /// `end`, for spans shorter than one control period. Unlike differences
+    /// of [`ControlTimer::clock_ticks`] it needs no interrupt to have run,
+    /// so a step that straddles the period's wrap is timed right.
+    fn counter_elapsed(&self, start: u32, end: u32) -> u32;
 }
 
 /// The robot's sensors and actuators.

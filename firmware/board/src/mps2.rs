@@ -166,14 +166,19 @@ impl ControlTimer for SysTickTimer {
             }
         }
     }
-    fn clock_ticks(&self) -> u64 {
-        loop {
-            let t0 = TICKS.load(Ordering::Relaxed);
-            let cv = SYST::get_current();
-            let t1 = TICKS.load(Ordering::Relaxed);
-            if t0 == t1 {
-                return u64::from(t0) * u64::from(self.reload) + u64::from(self.reload - 1 - cv.min(self.reload - 1));
-            }
+    fn quiet(&mut self) {
+        self._syst.disable_interrupt();
+    }
+    fn counter(&self) -> u32 {
+        SYST::get_current()
+    }
+    fn counter_elapsed(&self, start: u32, end: u32) -> u32 {
+        // a down counter from reload − 1 to 0: at most one wrap in a span
+        // shorter than a period
+        if start >= end {
+            start - end
+        } else {
+            start + (self.reload - end)
         }
     }
 }
