@@ -7,6 +7,7 @@ pub mod link;
 pub mod upload;
 pub mod simulate;
 pub mod emulate;
+pub mod design;
 
 use clap::{Parser, Subcommand};
 
@@ -23,6 +24,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // SUBCOMMANDS: one line per subcommand, each delegating to its module.
+    /// Design study: which motors and gears carry which optimized gaits (torque-speed lines, power limit, Fig. 8).
+    Design(design::DesignArgs),
     /// Emulate: the firmware against the simulator over the wire protocol (software in the loop).
     Emulate(emulate::EmulateArgs),
     /// Optimize a gait by direct collocation: gait table, report, plots; `sweep` solves a range of speeds.
@@ -43,6 +46,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         // DISPATCH
+        Command::Design(a) => design::run(a),
         Command::Emulate(a) => emulate::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Sweep(a) => sweep::run(a),

@@ -51,6 +51,11 @@
 //! and the moment about the segment's long axis `I_zz = I_yy / 10` (estimates,
 //! there only so that the 3-D inertia is valid).
 //!
+//! [`biped_scaled`] applies the same fractions to another height and mass
+//! (the constants below are the 1.75 m / 70 kg values): the 70 cm, 18 kg
+//! humanoid of the paper's Sect. 6 is the built-in name
+//! `"biped(height=0.7,mass=18)"`.
+//!
 //! Joint limits, efforts and speeds are estimates for a human (hip 120°
 //! flexion to 30° extension, knee 0° to 140° flexion, 250 N·m, 15 rad/s), not
 //! from Winter.
@@ -113,15 +118,76 @@ fn segment(mass: f64, com_z: f64, gyration: f64) -> Inertia<f64> {
     Inertia::new(mass, Vec3::new(0.0, 0.0, com_z), Mat3::diag(Vec3::new(i, i, 0.1 * i)))
 }
 
-/// The five-link planar biped (see the module documentation).
+/// The five-link planar biped (see the module documentation): 1.75 m, 70 kg,
+/// model name `"biped"`.
 pub fn biped() -> Result<RobotModel, RobotError> {
+    build("biped", BODY_HEIGHT, BODY_MASS)
+}
+
+/// The same biped with Winter's fractions applied to another body height
+/// `height` (m) and mass `mass` (kg): every length scales with `height`, every
+/// mass with `mass`, the moments of inertia with `mass · height²`; joint
+/// limits, efforts and speeds stay those of [`biped`]. The model is named
+/// `biped(height=H,mass=M)` (the name [`parse_builtin`] reads back).
+/// `BadNumber` unless both are finite and positive.
+pub fn biped_scaled(height: f64, mass: f64) -> Result<RobotModel, RobotError> {
+    if !(height.is_finite() && height > 0.0 && mass.is_finite() && mass > 0.0) {
+        return Err(RobotError::BadNumber {
+            element: "built-in robot `biped`".into(),
+            value: format!("height={height},mass={mass}"),
+            expected: "a finite height > 0 (m) and mass > 0 (kg)",
+        });
+    }
+    if height == BODY_HEIGHT && mass == BODY_MASS {
+        return biped();
+    }
+    build(&format!("biped(height={height},mass={mass})"), height, mass)
+}
+
+/// A built-in name of the scaled biped, `"biped(height=H,mass=M)"` (H in m,
+/// M in kg, either key may be left out for its default; spaces allowed):
+/// `None` when `name` is not of this form, else the model or the error of
+/// [`biped_scaled`] (`BadNumber` for a value that does not parse).
+pub fn parse_builtin(name: &str) -> Option<Result<RobotModel, RobotError>> {
+    let inner = name.trim().strip_prefix("biped(")?.strip_suffix(')')?;
+    let bad = |v: &str| RobotError::BadNumber {
+        element: format!("built-in robot `{name}`"),
+        value: v.to_string(),
+        expected: "`height=H` (m) or `mass=M` (kg), comma separated",
+    };
+    let (mut h, mut m) = (BODY_HEIGHT, BODY_MASS);
+    for kv in inner.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let Some((k, v)) = kv.split_once('=') else { return Some(Err(bad(kv))) };
+        let Ok(x) = v.trim().parse::<f64>() else { return Some(Err(bad(kv))) };
+        match k.trim() {
+            "height" => h = x,
+            "mass" => m = x,
+            _ => return Some(Err(bad(kv))),
+        }
+    }
+    Some(biped_scaled(h, m))
+}
+
+/// The hip height with straight legs (m) of a biped of body height `height` (m): 0.530 H.
+pub fn leg_length(height: f64) -> f64 {
+    LEG_LENGTH * height / BODY_HEIGHT
+}
+
+fn build(name: &str, height: f64, mass: f64) -> Result<RobotModel, RobotError> {
+    let (ls, ms) = (height / BODY_HEIGHT, mass / BODY_MASS);
     let err = |what: &str| {
         let what = what.to_string();
         move |e| RobotError::model(format!("biped: {what}"), e)
     };
-    let mut m = RobotModel::new("biped").map_err(err("model"))?;
+    let mut m = RobotModel::new(name).map_err(err("model"))?;
     let torso = m
-        .add_body(ROOT_JOINT, None, Joint::Planar, Se3::identity(), segment(TORSO_MASS, TORSO_COM, TORSO_GYRATION))
+        .add_body(
+            ROOT_JOINT,
+            None,
+            Joint::Planar,
+            Se3::identity(),
+            segment(TORSO_MASS * ms, TORSO_COM * ls, TORSO_GYRATION * ls),
+        )
         .map_err(err(ROOT_JOINT))?;
     m.add_frame("torso", torso, Se3::identity()).map_err(err("torso"))?;
     for side in ["left", "right"] {
@@ -133,7 +199,7 @@ pub fn biped() -> Result<RobotModel, RobotError> {
                 Some(torso),
                 Joint::RevoluteY,
                 Se3::identity(),
-                segment(THIGH_MASS, -THIGH_COM, THIGH_GYRATION),
+                segment(THIGH_MASS * ms, -THIGH_COM * ls, THIGH_GYRATION * ls),
             )
             .map_err(err(&hip_name))?;
         m.set_limits(hip, &[HIP_LOWER], &[HIP_UPPER], &[EFFORT], &[SPEED]).map_err(err(&hip_name))?;
@@ -143,13 +209,13 @@ pub fn biped() -> Result<RobotModel, RobotError> {
                 &knee_name,
                 Some(hip),
                 Joint::RevoluteY,
-                Se3::translation(Vec3::new(0.0, 0.0, -THIGH_LENGTH)),
-                segment(SHANK_MASS, -SHANK_COM, SHANK_GYRATION),
+                Se3::translation(Vec3::new(0.0, 0.0, -THIGH_LENGTH * ls)),
+                segment(SHANK_MASS * ms, -SHANK_COM * ls, SHANK_GYRATION * ls),
             )
             .map_err(err(&knee_name))?;
         m.set_limits(knee, &[KNEE_LOWER], &[KNEE_UPPER], &[EFFORT], &[SPEED]).map_err(err(&knee_name))?;
         m.add_frame(&format!("{side}_shank"), knee, Se3::identity()).map_err(err(&knee_name))?;
-        m.add_frame(&format!("{side}_foot"), knee, Se3::translation(Vec3::new(0.0, 0.0, -SHANK_LENGTH)))
+        m.add_frame(&format!("{side}_foot"), knee, Se3::translation(Vec3::new(0.0, 0.0, -SHANK_LENGTH * ls)))
             .map_err(err(&knee_name))?;
     }
     Ok(m)
@@ -202,6 +268,31 @@ mod tests {
         assert!((SHANK_MASS - 4.27).abs() < 1e-9);
         assert!((THIGH_LENGTH - 0.42875).abs() < 1e-12);
         assert!((SHANK_COM - 0.606 * 0.4305).abs() < 1e-12);
+    }
+
+    #[test]
+    fn scaled_biped() {
+        let m = biped_scaled(0.7, 18.0).unwrap();
+        assert_eq!(m.name.as_str(), "biped(height=0.7,mass=18)");
+        assert!((m.total_mass() - 18.0).abs() < 1e-12);
+        check_inertias(&m).unwrap();
+        let p = parse_builtin(" biped( height = 0.7, mass=18 ) ").unwrap().unwrap();
+        assert_eq!(p.name, m.name);
+        // lengths scale with the height: the straight leg reaches 0.530 H
+        let mut d = Box::new(RobotData::new());
+        let mut q = [0.0; NQ];
+        q[1] = leg_length(0.7);
+        forward_kinematics(&m, &mut d, &q, None, None).unwrap();
+        let f = frame_placement(&m, &d, m.frame_index("right_foot").unwrap()).unwrap().trans;
+        assert!(f.amax() < 1e-12, "{f:?}");
+        // thigh moment of inertia about its CoM: 0.1·18 · (0.323 · 0.245 · 0.7)²
+        let want = 1.8 * (0.323 * 0.245 * 0.7f64).powi(2);
+        assert!((m.bodies[1].inertia.inertia_com.m[1][1] - want).abs() < 1e-12);
+        assert_eq!(biped_scaled(BODY_HEIGHT, BODY_MASS).unwrap().name.as_str(), "biped");
+        assert!(parse_builtin("biped").is_none());
+        assert!(parse_builtin("biped(height=-1)").unwrap().is_err());
+        assert!(parse_builtin("biped(size=1)").unwrap().unwrap_err().to_string().contains("size=1"));
+        assert!(parse_builtin("biped(height=x)").unwrap().is_err());
     }
 
     #[test]

@@ -75,7 +75,8 @@ pub fn builtin(name: &str) -> Result<RobotModel, RobotError> {
     match name {
         "biped" => biped::biped(),
         "quadruped" => quadruped::quadruped(),
-        _ => Err(RobotError::UnknownBuiltin { name: name.to_string(), known: BUILTINS.join(", ") }),
+        _ => biped::parse_builtin(name)
+            .unwrap_or_else(|| Err(RobotError::UnknownBuiltin { name: name.to_string(), known: BUILTINS.join(", ") })),
     }
 }
 
