@@ -134,3 +134,32 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         assert!(format!("{err:#}").contains(named), "{named}: {err:#}");
     }
 }
+
+/// `strider emulate --pil --cycles 1 --json` end to end through the CLI's
+/// code (QEMU check, the board, the JSON report): exit 0, not fallen.
+#[test]
+fn pil_cli_runs_one_cycle() {
+    use strider_host::cli::emulate::{run as cli, EmulateArgs, LawArg};
+    let elf = match board() {
+        Ok(e) => e,
+        Err(msg) => return skip_or_fail(msg),
+    };
+    let a = EmulateArgs {
+        gait: root().join("examples/quadruped-trot.json"),
+        cycles: 1,
+        loss: 0.0,
+        corrupt: 0.0,
+        mode: LawArg::Ct,
+        noise_q: 0.0,
+        noise_v: 0.0,
+        delay: 0,
+        seed: 1,
+        kd: pil::BOARD_KD,
+        firmware_gains: false,
+        measured_contacts: false,
+        pil: true,
+        board: Some(elf),
+        json: false,
+    };
+    assert_eq!(cli(a).unwrap(), 0, "exit code 0: not fallen");
+}

@@ -18,7 +18,7 @@ mod robot;
 
 use core::fmt::Write as _;
 use cortex_m_rt::entry;
-use strider_firmware::control::{quadruped_controller, quadruped_link_config, ControlConfig, QuadrupedController};
+use strider_firmware::control::{quadruped_controller, quadruped_link_config, QuadrupedController};
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 
@@ -26,21 +26,6 @@ use strider_firmware::link::Link;
 /// has spoken at all (the link reports `NeverSeen` before that).
 const WATCHDOG_US: u64 = 40_000;
 const BAUD: u32 = 115_200;
-/// Joint PD derivative gain and damping-mode coefficient, N·m·s/rad. The
-/// control crate's defaults (kd 0.15, damping 0.1) are unstable at 1 kHz on
-/// this quadruped's free-swinging shank (I ≈ 3.2e-5 kg·m² about the knee:
-/// kd·dt/I ≈ 4.7 > 2); 0.02 gives kd·dt/I ≈ 0.6, damping ratio ≈ 0.7 with
-/// kp = 6 (the host emulator's `STABLE_KD`, so SIL and PIL run one controller).
-const KD: f32 = 0.02;
-
-/// The controller's settings on this robot: the defaults with [`KD`].
-fn control_config() -> Option<ControlConfig> {
-    let model = strider_firmware::control::quadruped::model::<f32>().ok()?;
-    let mut c = ControlConfig::for_model(&model);
-    c.kd = [KD; strider_shared::MAX_JOINTS];
-    c.damping = KD;
-    Some(c)
-}
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -70,8 +55,7 @@ fn main() -> ! {
     let Some(link) = cortex_m::singleton!(: Link = Link::new(cfg)) else { halt(&mut console, "link") };
     let Some(serial) = cortex_m::singleton!(: SerialEnd = SerialEnd::new()) else { halt(&mut console, "serial") };
     let Some(frame) = cortex_m::singleton!(: [u8; SERIAL_FRAME_MAX] = [0; SERIAL_FRAME_MAX]) else { halt(&mut console, "frame") };
-    let Some(cc) = control_config() else { halt(&mut console, "control config") };
-    let Ok(c) = quadruped_controller(Some(cc)) else { halt(&mut console, "controller") };
+    let Ok(c) = quadruped_controller(None) else { halt(&mut console, "controller") };
     let Some(ctl) = cortex_m::singleton!(: QuadrupedController = c) else { halt(&mut console, "controller") };
     let syst = cp.SYST;
     #[cfg(feature = "bench")]

@@ -54,7 +54,8 @@ use crate::gait::GaitTable;
 
 /// The board's link watchdog (`firmware/board/src/main.rs`), the one PIL runs with.
 pub const BOARD_WATCHDOG: Duration = Duration::from_millis(40);
-/// The board's joint derivative gain and damping (`KD` in `firmware/board/src/main.rs`).
+/// The board's joint derivative gain and damping: the control crate's
+/// default, which the board runs (`quadruped_controller(None)`).
 pub const BOARD_KD: f32 = STABLE_KD;
 
 const FRAME_MAX: usize = encoded_max(MAX_ENVELOPE);
@@ -489,7 +490,7 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
         bail!("--pil runs the board firmware's law, computed torque; --mode pd is software in the loop only");
     }
     if opts.kd != Some(BOARD_KD) {
-        bail!("--pil runs the board firmware's gains (kd = damping = {BOARD_KD} N·m·s/rad, firmware/board/src/main.rs); --kd and --firmware-gains are software in the loop only");
+        bail!("--pil runs the board firmware's gains (kd = damping = {BOARD_KD} N·m·s/rad, the control crate's defaults); --kd and --firmware-gains are software in the loop only");
     }
     Ok(())
 }
