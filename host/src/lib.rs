@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod demo;
 pub mod design;
 pub mod emulate;
 pub mod gait;

@@ -7,6 +7,7 @@ pub mod link;
 pub mod upload;
 pub mod simulate;
 pub mod emulate;
+pub mod demo;
 pub mod design;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // SUBCOMMANDS: one line per subcommand, each delegating to its module.
+    /// The whole pipeline: optimize a quadruped trot, simulate it, run it on the emulated firmware, write a report.
+    Demo(demo::DemoArgs),
     /// Design study: which motors and gears carry which optimized gaits (torque-speed lines, power limit, Fig. 8).
     Design(design::DesignArgs),
     /// Emulate: the firmware against the simulator over the wire protocol (software in the loop).
@@ -46,6 +49,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         // DISPATCH
+        Command::Demo(a) => demo::run(a),
         Command::Design(a) => design::run(a),
         Command::Emulate(a) => emulate::run(a),
         Command::Optimize(a) => optimize::run(a),

@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 use super::ad::Ad;
 use super::funcs::{Kind, PointFn};
 use super::setup::{Setup, SpeedMode};
-use super::transcription::{Transcription, U_SCALE};
+use super::transcription::Transcription;
 use crate::robots::{RobotData, NV};
 use strider_firmware::dynamics::{
     compute_joint_jacobians, forward_kinematics, frame_jacobian, frame_placement, rnea, ReferenceFrame,
@@ -222,7 +222,9 @@ pub fn heuristic(tr: &Transcription, gp: &GuessParams) -> Vec<f64> {
         .collect();
     let crouch = gp.crouch.unwrap_or(0.02);
     let h0 = (h_stand * h_stand - 0.25 * d * d).max(0.25 * h_stand * h_stand).sqrt() * (1.0 - crouch);
-    let lift = (1.5 * s.clearance).max(0.03);
+    // swing arc: 1.5 × the clearance, at least 3 cm (a human-sized leg) or a
+    // tenth of the hip height for a small robot
+    let lift = (1.5 * s.clearance).max(0.03f64.min(0.1 * h_stand));
     let base = |t: f64, q: &mut [f64]| {
         q[0] = speed * t;
         q[zi] = h0;
@@ -304,11 +306,11 @@ pub fn heuristic(tr: &Transcription, gp: &GuessParams) -> Vec<f64> {
             if j % 2 == 0 {
                 let uo = pv.u(j / 2, nu);
                 for k in 0..na {
-                    x[uo + k] = (y[k] / U_SCALE).clamp(tr.xl[uo + k], tr.xu[uo + k]);
+                    x[uo + k] = (y[k] / s.u_scale).clamp(tr.xl[uo + k], tr.xu[uo + k]);
                 }
                 if nank > 0 {
                     for (si, &f) in pv.stance.iter().enumerate() {
-                        x[uo + na + f] = (y[na + si] / U_SCALE).clamp(tr.xl[uo + na + f], tr.xu[uo + na + f]);
+                        x[uo + na + f] = (y[na + si] / s.u_scale).clamp(tr.xl[uo + na + f], tr.xu[uo + na + f]);
                     }
                 }
             }
@@ -412,7 +414,7 @@ pub fn local_errors(tr: &Transcription, x: &[f64]) -> Vec<Vec<f64>> {
                     for tq in [0.25, 0.75] {
                         let (pt, u) = sample(tr, x, p, start + tq * pv.frac[k]);
                         let mut z = pt[..3 * nv].to_vec();
-                        z.extend(u.iter().map(|v| v * U_SCALE));
+                        z.extend(u.iter().map(|v| v * s.u_scale));
                         z.extend(pt[3 * nv..].iter().map(|l| l * fs));
                         ad.value(&f, &z, &mut out);
                         for (r, kd) in kinds.iter().enumerate() {

@@ -10,6 +10,7 @@
 //! * [`solver`]: the NLP trait with sparse triplets and its backends.
 //! * [`guess`]: the heuristic initial guess, warm start, grid refinement.
 //! * [`output`]: `report.json` and the gait table.
+//! * [`stability`]: S_H and the contact forces along a solved cycle.
 //!
 //! [`solve`] runs the whole chain: guess (or warm start), a solve on each grid
 //! of the continuation, refinement where the local error is largest.
@@ -23,6 +24,7 @@ pub mod output;
 pub mod problem;
 pub mod setup;
 pub mod solver;
+pub mod stability;
 pub mod transcription;
 
 use std::sync::Arc;

@@ -3,7 +3,6 @@
 
 use serde::Serialize;
 
-use super::transcription::U_SCALE;
 use super::{Solution, Stage};
 use crate::gait::{GaitTable, HostSample, JointSpec};
 use strider_firmware::dynamics::{forward_kinematics, frame_placement};
@@ -53,7 +52,8 @@ pub struct Report {
     pub hip_amplitude_m: f64,
     /// Peak-to-peak vertical motion of each knee (frames `*_shank`) (m).
     pub knee_amplitude_m: Vec<(String, f64)>,
-    /// Smallest S_H over the cycle (null until S_H is wired in).
+    /// Smallest S_H over the cycle (kg·m²/s) at the grid points, `v_tip^max`
+    /// = [`super::stability::DEFAULT_V_TIP_MAX`]; null for a robot that is not a quadruped.
     pub min_s_h: Option<f64>,
     /// Largest Floquet multiplier of the simulated gait (null until the simulator check is wired in).
     pub max_floquet_multiplier: Option<f64>,
@@ -96,7 +96,7 @@ impl Solution {
                     t: t0 + pv.s(2 * k) * tp,
                     q: x[o..o + nv].to_vec(),
                     v: x[o + nv..o + 2 * nv].to_vec(),
-                    u: x[uo..uo + nu].iter().map(|u| u * U_SCALE).collect(),
+                    u: x[uo..uo + nu].iter().map(|u| u * s.u_scale).collect(),
                     contacts: (0..s.feet.len()).map(|f| pv.stance.contains(&f)).collect(),
                 });
             }
@@ -183,7 +183,7 @@ impl Solution {
             specific_resistance: integrals[1] / (s.mass * s.g * d),
             hip_amplitude_m: amp(&hip),
             knee_amplitude_m: knees,
-            min_s_h: None,
+            min_s_h: self.min_s_h(super::stability::DEFAULT_V_TIP_MAX),
             max_floquet_multiplier: None,
             stages: self.stages.clone(),
         }
@@ -191,12 +191,21 @@ impl Solution {
 
     /// The gait table of the full cycle: the actuated joints' positions,
     /// velocities and feed-forward torques at the grid points, and the feet's
-    /// contact flags. The model hash is the joint-names hash.
+    /// contact flags.
+    ///
+    /// The header's `model_hash` is what the firmware link compares with its
+    /// own: for the built-in quadruped, the firmware's model description hash
+    /// (`strider_firmware::control::quadruped::QUADRUPED.hash()`) with the
+    /// firmware's joint names (`FL_HIP_ABD`, …) and its actuator limits
+    /// (the table's limits are the problem's bounds clamped to those, so the
+    /// link accepts it); for any other robot (no firmware description of it in
+    /// this build), the hash of the joint names.
     pub fn gait_table(&self) -> GaitTable {
         let s = &*self.tr.s;
         let pts = self.trajectory(true);
         let period = pts.last().map(|p| p.t).unwrap_or(0.0);
-        let joints: Vec<JointSpec> = s
+        let fw = firmware_identity(s);
+        let mut joints: Vec<JointSpec> = s
             .actuated
             .iter()
             .enumerate()
@@ -208,7 +217,19 @@ impl Solution {
                 tau_max: s.u_bounds[k] as f32,
             })
             .collect();
-        let names: Vec<&str> = s.actuated_names.iter().map(|n| n.as_str()).collect();
+        let model_hash = match &fw {
+            Some((hash, names, limits)) => {
+                for ((j, n), l) in joints.iter_mut().zip(names).zip(limits) {
+                    j.name = n.to_string();
+                    j.q_min = j.q_min.max(l.q_min);
+                    j.q_max = j.q_max.min(l.q_max);
+                    j.qd_max = j.qd_max.min(l.qd_max);
+                    j.tau_max = j.tau_max.min(l.tau_max);
+                }
+                *hash
+            }
+            None => strider_shared::hash::joint_names_hash(joints.iter().map(|j| j.name.as_str())),
+        };
         let mut samples: Vec<HostSample> = Vec::new();
         for p in &pts {
             if samples.last().is_some_and(|l| (p.t as f32) <= l.t) {
@@ -217,11 +238,13 @@ impl Solution {
             if p.t >= period - 1e-12 {
                 continue; // the period's end is its start
             }
+            // the solution meets its bounds to the solver's tolerance; clamp
+            // the f32 values so that rounding does not put them outside
             samples.push(HostSample {
                 t: p.t as f32,
-                q: s.actuated.iter().map(|&i| p.q[i] as f32).collect(),
-                qd: s.actuated.iter().map(|&i| p.v[i] as f32).collect(),
-                tau_ff: (0..s.actuated.len()).map(|k| p.u[k] as f32).collect(),
+                q: s.actuated.iter().zip(&joints).map(|(&i, j)| (p.q[i] as f32).clamp(j.q_min, j.q_max)).collect(),
+                qd: s.actuated.iter().zip(&joints).map(|(&i, j)| (p.v[i] as f32).clamp(-j.qd_max, j.qd_max)).collect(),
+                tau_ff: joints.iter().enumerate().map(|(k, j)| (p.u[k] as f32).clamp(-j.tau_max, j.tau_max)).collect(),
                 kp: None,
                 kd: None,
                 contacts: p.contacts.clone(),
@@ -230,7 +253,7 @@ impl Solution {
         GaitTable {
             format_version: strider_shared::FORMAT_VERSION,
             schema_hash: strider_shared::schema::SCHEMA_HASH,
-            model_hash: strider_shared::hash::joint_names_hash(names.iter().copied()),
+            model_hash,
             period: period as f32,
             repeats: true,
             interpolation: "cubic_hermite".into(),
@@ -241,10 +264,22 @@ impl Solution {
     }
 }
 
+/// The firmware's identity of the robot of `s`, when the firmware has a
+/// built-in description of it: its model hash, joint names and actuator
+/// limits (in the optimizer's actuated-joint order). Only the built-in
+/// quadruped (with its four feet, Bryant base) has one in this build.
+pub fn firmware_identity(s: &super::Setup) -> Option<(u32, Vec<&'static str>, Vec<strider_shared::gait::JointLimits>)> {
+    use strider_firmware::control::quadruped as fq;
+    if s.builtin.as_deref() != Some("quadruped") || s.model.nv() != fq::NV || s.actuated.len() != fq::NJ {
+        return None;
+    }
+    let cfg = strider_firmware::control::quadruped_link_config(0, [0, 0, 0]).ok()?;
+    Some((cfg.model_hash, fq::JOINT_NAMES.to_vec(), cfg.actuator_limits[..fq::NJ].to_vec()))
+}
+
 /// Plots of the optimized cycle into `dir`: `heights.svg`/`.png` (hip and
 /// knee heights over the cycle, as in Fig. 3) and `torques.svg`/`.png`.
 pub fn plot(sol: &Solution, dir: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
-    use plotters::prelude::*;
     if !font_ready() {
         return Ok(()); // no font on this machine: no plots
     }
@@ -273,19 +308,32 @@ pub fn plot(sol: &Solution, dir: &std::path::Path) -> Result<(), Box<dyn std::er
         .collect();
     let t1 = pts.last().map(|p| p.t).unwrap_or(1.0).max(1e-6);
     for (file, title, ylabel, ser) in [("heights", "vertical positions over the cycle", "z (m)", &series), ("torques", "joint torques", "N·m", &torques)] {
-        let svg = dir.join(format!("{file}.svg"));
-        chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), title, ylabel, t1, ser)?;
-        let png = dir.join(format!("{file}.png"));
-        chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), title, ylabel, t1, ser)?;
+        line_chart(dir, file, title, "t (s)", ylabel, t1, ser)?;
     }
     Ok(())
 }
 
-type Series = [(String, Vec<(f64, f64)>)];
+/// Named polylines `(name, [(x, y)])` of a chart.
+pub type Series = [(String, Vec<(f64, f64)>)];
+
+/// A line chart of `ser` over `0..x1` as `dir/file.svg` and `dir/file.png`
+/// (nothing when the machine has no font for the labels).
+pub fn line_chart(dir: &std::path::Path, file: &str, title: &str, xlabel: &str, ylabel: &str, x1: f64, ser: &Series) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    if !font_ready() {
+        return Ok(());
+    }
+    let svg = dir.join(format!("{file}.svg"));
+    chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), title, xlabel, ylabel, x1, ser)?;
+    let png = dir.join(format!("{file}.png"));
+    chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), title, xlabel, ylabel, x1, ser)?;
+    Ok(())
+}
 
 fn chart<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
+    xlabel: &str,
     ylabel: &str,
     t1: f64,
     ser: &Series,
@@ -299,6 +347,7 @@ where
         .iter()
         .flat_map(|(_, v)| v.iter().map(|p| p.1))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     let pad = ((hi - lo) * 0.1).max(1e-3);
     let mut ch = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
@@ -306,7 +355,7 @@ where
         .x_label_area_size(35)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
-    ch.configure_mesh().x_desc("t (s)").y_desc(ylabel).draw()?;
+    ch.configure_mesh().x_desc(xlabel).y_desc(ylabel).draw()?;
     for (i, (name, v)) in ser.iter().enumerate() {
         let c = Palette99::pick(i).to_rgba();
         ch.draw_series(LineSeries::new(v.iter().copied(), c.stroke_width(2)))?

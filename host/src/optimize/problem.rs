@@ -329,6 +329,12 @@ pub struct SolverSpec {
     /// Solver log verbosity (0 silent … 5 IPOPT's default).
     #[serde(default)]
     pub print_level: u8,
+    /// The unit of the NLP's torque variables (N·m): the solver sees
+    /// `u / torque_unit`. About a fifth of the largest torque keeps them of
+    /// order one (default 50 N·m, for a human-sized robot; 0.2 for the
+    /// 1.5 kg quadruped).
+    #[serde(default = "default_torque_unit")]
+    pub torque_unit: f64,
 }
 
 impl Default for SolverSpec {
@@ -341,6 +347,7 @@ impl Default for SolverSpec {
             max_iterations: default_iter(),
             max_seconds: default_time(),
             print_level: 0,
+            torque_unit: default_torque_unit(),
         }
     }
 }
@@ -350,6 +357,9 @@ fn default_backend() -> String {
 }
 fn default_hessian() -> String {
     "lbfgs".into()
+}
+fn default_torque_unit() -> f64 {
+    50.0
 }
 fn default_tol() -> f64 {
     1e-6
@@ -489,6 +499,9 @@ impl GaitProblem {
         }
         if !matches!(self.solver.backend.as_str(), "ripopt" | "ipopt") {
             return Err(invalid("solver.backend", "\"ripopt\" or \"ipopt\""));
+        }
+        if !(self.solver.torque_unit > 0.0 && self.solver.torque_unit.is_finite()) {
+            return Err(invalid("solver.torque_unit", "must be > 0"));
         }
         if !matches!(self.solver.hessian.as_str(), "lbfgs" | "exact") {
             return Err(invalid("solver.hessian", "\"lbfgs\" or \"exact\""));

@@ -22,6 +22,8 @@ pub struct Phase {
 pub struct Setup {
     /// The robot.
     pub model: RobotModel,
+    /// The built-in robot's name (`robot.builtin`), `None` for a URDF robot.
+    pub builtin: Option<String>,
     /// Foot names.
     pub feet: Vec<String>,
     /// Foot frame indices.
@@ -78,6 +80,8 @@ pub struct Setup {
     pub mass: f64,
     /// |gravity| (m/s²).
     pub g: f64,
+    /// Unit of the NLP's torque variables (N·m), `solver.torque_unit`.
+    pub u_scale: f64,
 }
 
 /// Fixed or free speed.
@@ -263,12 +267,11 @@ impl Setup {
                 "the S_H path constraint is not wired into the transcription yet (needs a quadruped schedule)",
             ));
         }
-        if p.solver.hessian == "exact" {
-            return Err(invalid("solver.hessian", "\"exact\" is not implemented yet; use \"lbfgs\""));
-        }
         let gvec = model.gravity;
         let g = (gvec.x * gvec.x + gvec.y * gvec.y + gvec.z * gvec.z).sqrt();
         Ok(Setup {
+            builtin: p.robot.builtin.clone(),
+            u_scale: p.solver.torque_unit,
             mass: model.total_mass(),
             g,
             feet: p.robot.feet.clone(),

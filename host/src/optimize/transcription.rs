@@ -16,7 +16,7 @@
 //! KKT factorization that does not care.
 //!
 //! Scaling: forces are variables in units of the robot's weight, torques in
-//! units of [`U_SCALE`] N·m, impulses in units of mass × 1 m/s.
+//! units of `Setup::u_scale` N·m (`solver.torque_unit`, default [`U_SCALE`]), impulses in units of mass × 1 m/s.
 
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -29,6 +29,7 @@ use super::setup::{Setup, SpeedMode};
 
 /// Torque unit of the control variables (N·m).
 pub const U_SCALE: f64 = 50.0;
+// (the default of `solver.torque_unit`; the transcription uses `s.u_scale`)
 
 /// Variable indices of one phase.
 #[derive(Debug, Clone)]
@@ -211,11 +212,11 @@ impl Transcription {
             let u0 = n;
             for _ in 0..=nint {
                 for k in 0..s.actuated.len() {
-                    push(&mut n, -s.u_bounds[k] / U_SCALE, s.u_bounds[k] / U_SCALE);
+                    push(&mut n, -s.u_bounds[k] / s.u_scale, s.u_bounds[k] / s.u_scale);
                 }
                 if s.ankle {
                     for f in 0..s.feet.len() {
-                        let b = if ph.stance.contains(&f) { s.ankle_bound / U_SCALE } else { 0.0 };
+                        let b = if ph.stance.contains(&f) { s.ankle_bound / s.u_scale } else { 0.0 };
                         push(&mut n, -b, b);
                     }
                 }
@@ -269,9 +270,9 @@ impl Transcription {
                 let k = j / 2;
                 for c in 0..nu {
                     if j % 2 == 0 {
-                        inputs.push(vec![(pv.u(k, nu) + c, U_SCALE)]);
+                        inputs.push(vec![(pv.u(k, nu) + c, s.u_scale)]);
                     } else {
-                        inputs.push(vec![(pv.u(k, nu) + c, 0.5 * U_SCALE), (pv.u(k + 1, nu) + c, 0.5 * U_SCALE)]);
+                        inputs.push(vec![(pv.u(k, nu) + c, 0.5 * s.u_scale), (pv.u(k + 1, nu) + c, 0.5 * s.u_scale)]);
                     }
                 }
                 for r in 0..nr * pv.stance.len() {
@@ -326,7 +327,7 @@ impl Transcription {
                     blocks.push(Block {
                         label: format!("{} interval {k}: torque rate", s.phases[p].name),
                         kinds: vec![Kind::Ineq; 2 * nu],
-                        f: F::Rate(RateFn { nu, frac: pv.frac[k], rate: rate / U_SCALE }),
+                        f: F::Rate(RateFn { nu, frac: pv.frac[k], rate: rate / s.u_scale }),
                         inputs,
                         rows: Vec::new(),
                         quad: None,

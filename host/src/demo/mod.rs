@@ -1,0 +1,433 @@
+//! `strider demo`: the whole pipeline on the built-in quadruped.
+//!
+//! 1. **Optimize** the trot of `examples/quadruped-trot.toml` (44 grid
+//!    points, Joule loss per distance) by direct collocation
+//!    ([`crate::optimize::solve`]).
+//! 2. **Simulate** the optimized cycle open loop with its own torques in the
+//!    hybrid simulator ([`crate::sim`]), compare with the collocated
+//!    trajectory, and compute the largest Floquet multiplier of the cycle map
+//!    (finite-difference monodromy matrix, [`crate::sim::floquet`]) and the
+//!    indices (S_H over the cycle, [`crate::optimize::stability`]).
+//! 3. **Upload and run** its gait table on the emulated firmware over the real
+//!    wire protocol (software in the loop, [`crate::emulate::run`]) for a few
+//!    cycles, with the tracking error.
+//! 4. **Report**: `report.md`, `report.json` and plots in the output folder,
+//!    with the optimizer's own outputs in `optimize/`.
+//!
+//! Each stage is also a command of its own: `strider optimize`, `strider
+//! simulate`, `strider emulate`.
+//!
+//! The start of the optimization: with the IPOPT backend (a build with
+//! `--features ipopt`) from Strider's heuristic guess; with the default
+//! pure-Rust backend (ripopt), which does not converge this trot from the
+//! guess in the demo's time budget, from the shipped IPOPT solution
+//! `examples/quadruped-trot-solution.json`, which ripopt then re-solves to its
+//! own tolerance (so the numbers are ripopt's, checked by its KKT test, not
+//! copied). `--start guess` forces the heuristic guess with any backend.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Serialize;
+
+use crate::emulate::{run as emulate, EmulateOptions, EmulateReport};
+use crate::optimize::output::Report;
+use crate::optimize::stability::{ShSample, DEFAULT_V_TIP_MAX};
+use crate::optimize::{self, GaitProblem, Solution, SolveOutcome, Start, Status, Transcription};
+use crate::sim::floquet::{max_floquet_multiplier, monodromy_fd};
+use crate::sim::{ContactState, SimConfig, Simulator};
+use strider_firmware::dynamics::ContactKind;
+
+/// The demo's problem: the shipped trot.
+pub const TROT_TOML: &str = include_str!("../../../examples/quadruped-trot.toml");
+/// An IPOPT solution of [`TROT_TOML`] on its grid (variables `x`), the warm
+/// start of the default backend.
+pub const TROT_SOLUTION: &str = include_str!("../../../examples/quadruped-trot-solution.json");
+
+/// Where the optimization starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DemoStart {
+    /// The heuristic guess with IPOPT, the shipped solution with ripopt.
+    Auto,
+    /// Strider's heuristic guess.
+    Guess,
+    /// The shipped IPOPT solution, re-solved by the backend.
+    Shipped,
+}
+
+/// Options of the demo.
+#[derive(Debug, Clone)]
+pub struct DemoOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// NLP backend; default IPOPT when built with it, else ripopt.
+    pub backend: Option<String>,
+    /// Start of the optimization.
+    pub start: DemoStart,
+    /// Gait cycles on the emulated firmware.
+    pub cycles: u32,
+    /// Write the optimized variables here (to refresh the shipped solution).
+    pub write_solution: Option<PathBuf>,
+}
+
+/// The shipped solution file.
+#[derive(Debug, Clone, serde::Deserialize, Serialize)]
+pub struct ShippedSolution {
+    /// How it was made.
+    pub generator: String,
+    /// Problem name.
+    pub problem: String,
+    /// Number of NLP variables (must match the transcription).
+    pub variables: usize,
+    /// The variables.
+    pub x: Vec<f64>,
+}
+
+/// The open-loop simulation of one optimized cycle.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimCheck {
+    /// Period simulated (s).
+    pub period_s: f64,
+    /// Largest |q_sim − q_opt| over the actuated joints at the grid points of the cycle (rad).
+    pub max_joint_deviation_rad: f64,
+    /// Base height difference after one cycle (m).
+    pub end_height_deviation_m: f64,
+    /// Largest Floquet multiplier (modulus) of the simulated cycle map, open loop.
+    pub max_floquet_multiplier: Option<f64>,
+    /// Why the Floquet analysis failed, if it did.
+    pub floquet_error: Option<String>,
+    /// Smallest S_H of the simulated cycle (kg·m²/s).
+    pub min_s_h_simulated: Option<f64>,
+    /// Wall time of the simulation and the monodromy matrix (s).
+    pub seconds: f64,
+}
+
+/// Everything the demo found (`report.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoReport {
+    /// Backend used.
+    pub backend: String,
+    /// `guess` or `shipped solution`.
+    pub start: String,
+    /// The optimizer's report (sizes, status, speed, stride, energy, min S_H, …).
+    pub optimization: Report,
+    /// The paper's NLP size at 44 grid points: variables, equality, inequality constraints.
+    pub paper_nlp_size: [usize; 3],
+    /// S_H at the grid points of the optimized cycle (kg·m²/s).
+    pub s_h: Vec<ShSample>,
+    /// The open-loop simulation and Floquet analysis.
+    pub simulation: Option<SimCheck>,
+    /// Why the simulation failed, if it did.
+    pub simulation_error: Option<String>,
+    /// The emulator run.
+    pub emulation: Option<EmulateReport>,
+    /// Why the emulation failed, if it did.
+    pub emulation_error: Option<String>,
+    /// Wall time per stage (s): optimize, simulate, emulate, report.
+    pub stage_seconds: [f64; 4],
+}
+
+fn default_backend() -> &'static str {
+    if cfg!(feature = "ipopt") {
+        "ipopt"
+    } else {
+        "ripopt"
+    }
+}
+
+/// The shipped solution as a [`Solution`] on `p`'s grid, for a warm start.
+fn shipped(p: &GaitProblem) -> anyhow::Result<Solution> {
+    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).context("examples/quadruped-trot-solution.json")?;
+    let s = std::sync::Arc::new(optimize::Setup::new(p)?);
+    let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
+    let tr = Transcription::new(s, &optimize::guess::uniform(&shares, p.grid.intervals));
+    if sh.variables != tr.n || sh.x.len() != tr.n {
+        anyhow::bail!(
+            "the shipped solution has {} variables, the transcription {}: refresh it with `strider demo --backend ipopt --start guess --write-solution examples/quadruped-trot-solution.json` (a build with --features ipopt)",
+            sh.x.len(),
+            tr.n
+        );
+    }
+    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: sh.generator.clone() };
+    Ok(Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0 })
+}
+
+/// Simulate the optimized full cycle open loop (its own feed-forward torques,
+/// linear between grid points) and compute the largest Floquet multiplier of
+/// the cycle map by central differences.
+pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
+    let t0 = std::time::Instant::now();
+    let s = &*sol.tr.s;
+    let pts = sol.trajectory(true);
+    let period = pts.last().map(|p| p.t).unwrap_or(0.0);
+    anyhow::ensure!(period > 0.0, "empty cycle");
+    let times: Vec<f64> = pts.iter().map(|p| p.t).collect();
+    let torques: Vec<Vec<f64>> = pts.iter().map(|p| p.u.clone()).collect();
+    let actuated = s.actuated.clone();
+    let na = actuated.len();
+    let feet: Vec<(&str, ContactKind)> = s.feet.iter().map(|f| (f.as_str(), ContactKind::Point)).collect();
+    let cfg = SimConfig { mu: s.mu, ..SimConfig::default() };
+    let mut sim = Simulator::new(s.model.clone(), &feet, cfg)?;
+    sim.set_controller(move |t: f64, _q: &[f64], _v: &[f64], _c: &[ContactState], out: &mut [f64]| {
+        let t = t.rem_euclid(period);
+        let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1);
+        let (ta, tb) = (times[k - 1], times[k]);
+        let w = if tb > ta { ((t - ta) / (tb - ta)).clamp(0.0, 1.0) } else { 0.0 };
+        for (c, &i) in actuated.iter().enumerate().take(na) {
+            out[i] = torques[k - 1][c] * (1.0 - w) + torques[k][c] * w;
+        }
+    });
+    let (q0, v0) = (pts[0].q.clone(), pts[0].v.clone());
+    // one cycle, sampled at the grid times
+    sim.set_state(0.0, &q0, &v0)?;
+    let mut dev: f64 = 0.0;
+    let mut traj = crate::sim::Trajectory::new(s.feet.clone());
+    for p in pts.iter().skip(1) {
+        while sim.time() < p.t - 1e-12 {
+            sim.step(p.t)?;
+        }
+        for &i in &s.actuated {
+            dev = dev.max((sim.q()[i] - p.q[i]).abs());
+        }
+        traj.samples.push(sim.sample()?);
+    }
+    let end_dz = sim.q()[2] - q0[2];
+    let kinds = vec![ContactKind::Point; s.feet.len()];
+    let ix = crate::sim::indices::indices(&s.model, &traj, &kinds, 0.0, DEFAULT_V_TIP_MAX);
+    let (mult, err) = match monodromy_fd(&s.model, |q, v| sim.cycle_map(q, v, 0.0, period), &q0, &v0, 1e-6) {
+        Ok(phi) => (Some(max_floquet_multiplier(&phi)), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    Ok(SimCheck {
+        period_s: period,
+        max_joint_deviation_rad: dev,
+        end_height_deviation_m: end_dz,
+        max_floquet_multiplier: mult,
+        floquet_error: err,
+        min_s_h_simulated: ix.s_h_min.map(|(v, _)| v),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Run the demo; `log` gets a line per step.
+pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoReport> {
+    let mut p = GaitProblem::from_toml(TROT_TOML, "examples/quadruped-trot.toml")?;
+    p.solver.backend = o.backend.clone().unwrap_or_else(|| default_backend().to_string());
+    p.solver.print_level = 0;
+    let from_shipped = match o.start {
+        DemoStart::Guess => false,
+        DemoStart::Shipped => true,
+        DemoStart::Auto => p.solver.backend != "ipopt",
+    };
+    std::fs::create_dir_all(&o.out).with_context(|| format!("creating {}", o.out.display()))?;
+    let t = std::time::Instant::now();
+    log(&format!("1/4 optimize: {} with {}, from {}", p.name, p.solver.backend, if from_shipped { "the shipped IPOPT solution" } else { "the heuristic guess" }));
+    let warm = if from_shipped {
+        match shipped(&p) {
+            Ok(w) => Some(w),
+            Err(e) if o.start == DemoStart::Auto => {
+                log(&format!("    no usable shipped solution ({e}); starting from the heuristic guess"));
+                None
+            }
+            Err(e) => return Err(e),
+        }
+    } else {
+        None
+    };
+    let from_shipped = warm.is_some();
+    let start = warm.as_ref().map_or(Start::Heuristic, Start::Warm);
+    let sol = optimize::solve(&p, start, &mut |l| log(&format!("    {l}")))?;
+    let report = crate::cli::optimize::write_outputs(&sol, &p.name, &o.out.join("optimize"))?;
+    if let Some(path) = &o.write_solution {
+        let sh = ShippedSolution {
+            generator: format!("strider demo --backend {} (status {}, {} iterations)", p.solver.backend, report.status, report.iterations),
+            problem: p.name.clone(),
+            variables: sol.tr.n,
+            x: sol.x.clone(),
+        };
+        std::fs::write(path, serde_json::to_string(&sh)?).with_context(|| format!("writing {}", path.display()))?;
+    }
+    let t_opt = t.elapsed().as_secs_f64();
+    log(&format!(
+        "    {}: {} iterations, {:.2} s; {:.3} m/s, stride {:.3} m, {:.3} J/m, min S_H {}",
+        report.status,
+        report.iterations,
+        report.solve_seconds,
+        report.speed_mps,
+        2.0 * report.step_length_m,
+        report.energy_per_meter,
+        report.min_s_h.map_or("-".into(), |v| format!("{v:.4}"))
+    ));
+    if !sol.outcome.status.converged() {
+        log("    the optimization did not converge: the later stages run on its last point");
+    }
+    let t = std::time::Instant::now();
+    log("2/4 simulate: one cycle open loop with the optimized torques, Floquet multipliers");
+    let (simulation, simulation_error) = match simulate(&sol) {
+        Ok(c) => {
+            log(&format!(
+                "    joints within {:.4} rad of the collocated cycle; largest Floquet multiplier {}",
+                c.max_joint_deviation_rad,
+                c.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.1}"))
+            ));
+            (Some(c), None)
+        }
+        Err(e) => {
+            log(&format!("    simulation failed: {e}"));
+            (None, Some(e.to_string()))
+        }
+    };
+    let t_sim = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    log(&format!("3/4 emulate: upload the gait table to the firmware (software in the loop) and run {} cycles", o.cycles));
+    let table = sol.gait_table();
+    let opts = EmulateOptions { cycles: o.cycles, ..EmulateOptions::default() };
+    let (emulation, emulation_error) = match emulate(Some(&table), &opts) {
+        Ok(r) => {
+            log(&format!(
+                "    {} cycles, fell: {}, tracking RMS {:.4} rad, walked {:.3} m (table {:.3} m)",
+                r.cycles_completed, r.fell, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m
+            ));
+            (Some(r), None)
+        }
+        Err(e) => {
+            log(&format!("    emulation failed: {e}"));
+            (None, Some(e.to_string()))
+        }
+    };
+    let t_emu = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    log(&format!("4/4 report: {}", o.out.display()));
+    let mut r = DemoReport {
+        backend: p.solver.backend.clone(),
+        start: if from_shipped { "shipped solution".into() } else { "guess".into() },
+        s_h: sol.s_h_over_cycle(DEFAULT_V_TIP_MAX),
+        optimization: report,
+        paper_nlp_size: [1621, 1100, 264],
+        simulation,
+        simulation_error,
+        emulation,
+        emulation_error,
+        stage_seconds: [t_opt, t_sim, t_emu, 0.0],
+    };
+    plots(&sol, &r, &o.out).map_err(|e| anyhow::anyhow!("writing plots: {e}"))?;
+    r.stage_seconds[3] = t.elapsed().as_secs_f64();
+    std::fs::write(o.out.join("report.json"), serde_json::to_string_pretty(&r)?)?;
+    std::fs::write(o.out.join("report.md"), markdown(&r))?;
+    Ok(r)
+}
+
+/// The plots: joint angles, S_H, contact forces over the cycle, tracking error per joint.
+fn plots(sol: &Solution, r: &DemoReport, dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::optimize::output::{line_chart, Series};
+    let s = &*sol.tr.s;
+    let pts = sol.trajectory(true);
+    let names = &sol.gait_table().joints;
+    let joints: Vec<(String, Vec<(f64, f64)>)> = s
+        .actuated
+        .iter()
+        .zip(names)
+        .map(|(&i, j)| (j.name.clone(), pts.iter().map(|p| (p.t, p.q[i])).collect()))
+        .collect();
+    let sh: Vec<(String, Vec<(f64, f64)>)> = vec![("S_H".into(), r.s_h.iter().filter(|x| x.s_h.is_finite()).map(|x| (x.t, x.s_h)).collect())];
+    let half = sol.contact_forces();
+    let period = pts.last().map(|p| p.t).unwrap_or(1.0);
+    let tail = if s.half { 0.5 * period } else { period };
+    let nrow = s.normal_row();
+    let forces: Vec<(String, Vec<(f64, f64)>)> = (0..s.feet.len())
+        .map(|f| {
+            let mut v: Vec<(f64, f64)> = half.iter().map(|(t, fs)| (*t, fs[f][nrow])).collect();
+            if s.half {
+                let g = s.foot_perm[f];
+                v.extend(half.iter().map(|(t, fs)| (t + tail, fs[g][nrow])));
+            }
+            (format!("{} normal force", s.feet[f]), v)
+        })
+        .collect();
+    let t1 = period.max(1e-6);
+    let charts: [(&str, &str, &str, &str, f64, &Series); 3] = [
+        ("joints", "joint angles over the cycle", "t (s)", "rad", t1, &joints),
+        ("s_h", "stability index S_H over the cycle", "t (s)", "kg·m²/s", t1, &sh),
+        ("forces", "normal contact forces over the cycle", "t (s)", "N", t1, &forces),
+    ];
+    for (file, title, xl, yl, x1, ser) in charts {
+        line_chart(dir, file, title, xl, yl, x1, ser)?;
+    }
+    if let Some(e) = &r.emulation {
+        let rms: Vec<(f64, f64)> = e.tracking_rms_rad.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect();
+        let max: Vec<(f64, f64)> = e.tracking_max_rad.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect();
+        let ser = vec![("RMS tracking error".to_string(), rms), ("largest tracking error".to_string(), max)];
+        line_chart(dir, "tracking", "tracking error per joint on the emulated firmware", "joint (FL abd, flex, knee, FR …, HL …, HR …)", "rad", 11.0, &ser)?;
+    }
+    Ok(())
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |x| format!("{x:.digits$}"))
+}
+
+/// The human-readable report.
+pub fn markdown(r: &DemoReport) -> String {
+    let o = &r.optimization;
+    let mut m = String::new();
+    let mut w = |s: String| {
+        m.push_str(&s);
+        m.push('\n');
+    };
+    w("# Strider demo: an optimized quadruped trot, simulated and run on the emulated firmware".into());
+    w(String::new());
+    w(format!(
+        "The built-in Sony-like quadruped (1.5 kg, 9 links, universal hips, 18 position states) trots; the gait was optimized by direct collocation (Hermite-Simpson, {} backend, from {}), simulated open loop with its own torques, then uploaded over the wire protocol to the firmware's control loop running against the simulator (software in the loop).",
+        r.backend, r.start
+    ));
+    w(String::new());
+    w("## 1. The optimized gait".into());
+    w(String::new());
+    w(format!("| quantity | value | meaning |\n|---|---|---|"));
+    w(format!("| status | {} ({} iterations, {:.2} s in the solver) | `optimal`: the solver's KKT test passed |", o.status, o.iterations, o.solve_seconds));
+    w(format!("| speed | {:.3} m/s | average forward speed over the cycle (fixed by the problem) |", o.speed_mps));
+    w(format!("| stride length | {:.3} m | distance per full cycle (two steps) |", 2.0 * o.step_length_m));
+    w(format!("| period | {:.3} s | one full cycle of all four legs |", o.period_s));
+    w(format!("| energy per metre | {:.3} J/m | Joule loss in the motors per metre walked (J_e1, the objective) |", o.energy_per_meter));
+    w(format!("| min S_H | {} kg·m²/s | the smallest angular-momentum stability margin over the cycle (eq. 16-17; below 0 the robot tips over its support line if uncontrolled) |", fmt_opt(o.min_s_h, 4)));
+    w(format!("| max violation | {:.1e} | largest constraint residual of the solution |", o.max_violation));
+    w(String::new());
+    w(format!(
+        "NLP size: {} variables, {} equality and {} inequality constraints ({} Jacobian nonzeros); the paper's trot at 44 grid points had {}, {} and {}. Strider's transcription carries the accelerations and contact forces as variables at every grid point *and* every interval midpoint (Hermite-Simpson collocation, with an inverse-dynamics residual) and the full 36 states, where the paper's DIRCOL used the states and controls at the grid points of a reduced model; the NLP is larger but every constraint touches one point, so it stays very sparse.",
+        o.variables, o.equality_constraints, o.inequality_constraints, o.jacobian_nonzeros, r.paper_nlp_size[0], r.paper_nlp_size[1], r.paper_nlp_size[2]
+    ));
+    w(String::new());
+    w("Plots: `joints.png` (the twelve joint angles over the cycle), `s_h.png` (S_H over the cycle, as the paper's Fig. 4), `forces.png` (the normal contact force of each foot: the diagonal pairs alternate). The optimizer's own outputs (gait table `gait.json`, `report.json`, trajectory, height and torque plots) are in `optimize/`.".into());
+    w(String::new());
+    w("## 2. Simulation (open loop, the optimized torques only)".into());
+    w(String::new());
+    match (&r.simulation, &r.simulation_error) {
+        (Some(c), _) => {
+            w(format!("- the simulated joints stay within {:.4} rad of the collocated trajectory over one cycle ({:.3} s); the base height ends {:+.4} m off.", c.max_joint_deviation_rad, c.period_s, c.end_height_deviation_m));
+            w(format!("- largest Floquet multiplier of the cycle map: **{}** (above 1: the open-loop gait is unstable, as the paper found for its trots, 664 and 630; it needs the feedback of the controller){}.", fmt_opt(c.max_floquet_multiplier, 1), c.floquet_error.as_ref().map(|e| format!(" — {e}")).unwrap_or_default()));
+            w(format!("- min S_H of the simulated cycle: {} kg·m²/s.", fmt_opt(c.min_s_h_simulated, 4)));
+        }
+        (None, Some(e)) => w(format!("The simulation failed: {e}")),
+        _ => {}
+    }
+    w(String::new());
+    w("## 3. On the emulated firmware (software in the loop)".into());
+    w(String::new());
+    match (&r.emulation, &r.emulation_error) {
+        (Some(e), _) => {
+            w(format!("- upload over the emulated serial line: {} frames sent, {} retransmitted, {:.3} s; the firmware accepted the table (its model hash and actuator limits matched).", e.frames_sent, e.frames_retransmitted, e.upload_s));
+            w(format!("- ran {} cycles; fell: **{}**{}; final mode {}.", e.cycles_completed, e.fell, e.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(), e.final_mode));
+            w(format!("- walked {:.3} m (the table plans {:.3} m).", e.distance_m, e.planned_distance_m));
+            w(format!("- tracking error, all joints: RMS {:.4} rad; per joint in `tracking.png`.", e.tracking_rms_all_rad));
+            w(format!("- min S_H measured by the firmware: {} kg·m²/s.", fmt_opt(e.min_s_h, 4)));
+        }
+        (None, Some(e)) => w(format!("The emulation failed: {e}")),
+        _ => {}
+    }
+    w(String::new());
+    w(format!(
+        "Stage times: optimize {:.1} s, simulate {:.1} s, emulate {:.1} s, report {:.1} s. Each stage on its own: `strider optimize examples/quadruped-trot.toml --out DIR`, `strider simulate`, `strider emulate --gait DIR/gait.json`.",
+        r.stage_seconds[0], r.stage_seconds[1], r.stage_seconds[2], r.stage_seconds[3]
+    ));
+    m
+}
