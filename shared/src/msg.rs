@@ -142,6 +142,9 @@ pub enum Mode {
     Damping,
     /// Stopped after a `Stop`.
     Stopped,
+    /// No torque after a fault that damping cannot handle (sensors lost, an
+    /// internal error); only `Stop` leaves it (protocol version 2).
+    Fault,
 }
 
 /// The fault that put the controller where it is, if any.
@@ -163,6 +166,50 @@ pub enum Fault {
     Internal,
 }
 
+/// Why the controller changed mode (protocol version 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TransitionCause {
+    /// The host's `Start`.
+    Start,
+    /// The host's `Hold`.
+    Hold,
+    /// The host's `Damp`.
+    Damp,
+    /// The host's `Stop`.
+    Stop,
+    /// The link's heartbeat watchdog expired.
+    LinkTimeout,
+    /// The torso tilted beyond the firmware's limit.
+    Tilt,
+    /// The stability index stayed below its bound.
+    Unstable,
+    /// A measured joint position beyond its limit.
+    JointLimit,
+    /// A measured value was NaN or infinite.
+    NotFinite,
+    /// A measured value was finite but impossible (overspeed, a base far away).
+    OutOfRange,
+    /// Measurements stayed bad in damping.
+    SensorLost,
+    /// The dynamics failed or gave non-finite torques from finite inputs.
+    Internal,
+    /// A non-repeating table reached its end.
+    TableEnded,
+}
+
+/// One mode change of the controller, as telemetry reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Transition {
+    /// Firmware time of the change, microseconds (wrapping as `Telemetry::t_us`).
+    pub t_us: u32,
+    /// Mode before.
+    pub from: Mode,
+    /// Mode after.
+    pub to: Mode,
+    /// Why.
+    pub cause: TransitionCause,
+}
+
 /// One telemetry record (sent by the firmware at its telemetry rate).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Telemetry {
@@ -182,6 +229,12 @@ pub struct Telemetry {
     pub tracking_error: Vec<f32, MAX_JOINTS>,
     /// The online stability index (its definition is the controller's).
     pub stability_index: f32,
+    /// Mode transitions since boot (wrapping). A host that sees this count
+    /// grow by more than one between two records it received has missed
+    /// that many transitions (records are replaced, latest wins).
+    pub transitions: u32,
+    /// The latest transition since boot, with its cause (`None` before the first).
+    pub last_transition: Option<Transition>,
 }
 
 /// What the firmware is and can hold.

@@ -5,8 +5,8 @@
 //! the golden-byte tests then fail until they are updated on purpose. A table
 //! whose header carries another schema hash is refused (`SchemaMismatch`).
 
-/// Canonical text of the wire schema (protocol version 1).
-pub const SCHEMA: &str = "strider-wire v1
+/// Canonical text of the wire schema (protocol version 2).
+pub const SCHEMA: &str = "strider-wire v2
 envelope{seq:u16le,body:postcard,crc32:u32le}
 Interpolation=enum{CubicHermite}
 JointLimits{q_min:f32,q_max:f32,qd_max:f32,tau_max:f32}
@@ -16,9 +16,11 @@ JointSample{q:f32,qd:f32,tau_ff:f32,gains:option<Gains>}
 Sample{t:f32,contacts:u8,joints:vec<JointSample;12>}
 HostMsg=enum{GetIdentity,Begin{upload_id:u16,header:TableHeader},Chunk{upload_id:u16,first:u16,samples:vec<Sample;8>},Commit{upload_id:u16,sample_count:u16,crc:u32},Abort{upload_id:u16},Start,Stop,Hold,Damp,SetGains{kp:vec<f32;12>,kd:vec<f32;12>},Heartbeat{counter:u32},ReadHeader,ReadSamples{first:u16,count:u8},GetStatus}
 Reason=enum{Malformed,FormatVersion,SchemaMismatch,ModelMismatch,JointCount,OverCapacity,Empty,NotFinite,BadLimits,JointLimit,VelocityLimit,TorqueLimit,TimeNotMonotonic,BadContacts,BadGains,NoUpload,Incomplete,CrcMismatch,Busy,NoTable,BadState}
-Mode=enum{Idle,Running,Holding,Damping,Stopped}
+Mode=enum{Idle,Running,Holding,Damping,Stopped,Fault}
 Fault=enum{None,LinkTimeout,JointLimit,TorqueLimit,Unstable,NotFinite,Internal}
-Telemetry{t_us:u32,mode:Mode,fault:Fault,q:vec<f32;12>,qd:vec<f32;12>,tau:vec<f32;12>,tracking_error:vec<f32;12>,stability_index:f32}
+TransitionCause=enum{Start,Hold,Damp,Stop,LinkTimeout,Tilt,Unstable,JointLimit,NotFinite,OutOfRange,SensorLost,Internal,TableEnded}
+Transition{t_us:u32,from:Mode,to:Mode,cause:TransitionCause}
+Telemetry{t_us:u32,mode:Mode,fault:Fault,q:vec<f32;12>,qd:vec<f32;12>,tau:vec<f32;12>,tracking_error:vec<f32;12>,stability_index:f32,transitions:u32,last_transition:option<Transition>}
 Identity{firmware_version:[u8;3],protocol_version:u16,format_version:u16,schema_hash:u32,model_hash:u32,joint_count:u8,max_joints:u8,max_feet:u8,max_samples:u16,max_chunk_samples:u8,max_body:u16,watchdog_ms:u16}
 TableId{upload_id:u16,crc:u32}
 Status{active:option<TableId>,pending:option<TableId>,receiving:option<u16>,received:u16}

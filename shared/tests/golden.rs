@@ -55,7 +55,7 @@ macro_rules! golden {
     };
 }
 
-golden!(schema_hash, SCHEMA_HASH.to_le_bytes(), "9c 85 bd ce");
+golden!(schema_hash, SCHEMA_HASH.to_le_bytes(), "f0 76 c3 5e");
 golden!(host_get_identity, HostMsg::GetIdentity, "00");
 golden!(host_begin, HostMsg::Begin { upload_id: 7, header: header() }, "01 07 01 f8 ac d1 91 01 ef fd b6 f5 0d ac 02 01 04 c8 01 00 00 00 3f 01 00 01 00 00 80 bf 00 00 80 3f 00 00 20 41 00 00 a0 41");
 golden!(host_chunk, HostMsg::Chunk { upload_id: 7, first: 130, samples: { let mut v = Vec::new(); v.push(sample()).unwrap(); v } }, "02 07 82 01 01 00 00 80 3e 09 02 00 00 00 3f 00 00 80 bf 00 00 00 40 00 00 00 00 00 00 00 00 00 00 00 00 00 01 00 00 c8 42 00 00 80 3f");
@@ -84,8 +84,26 @@ golden!(
         tau: Vec::from_slice(&[2.0]).unwrap(),
         tracking_error: Vec::from_slice(&[0.0]).unwrap(),
         stability_index: 1.0,
+        transitions: 0,
+        last_transition: None,
     }),
-    "02 c0 84 3d 01 00 01 00 00 00 3f 01 00 00 80 bf 01 00 00 00 40 01 00 00 00 00 00 00 80 3f"
+    "02 c0 84 3d 01 00 01 00 00 00 3f 01 00 00 80 bf 01 00 00 00 40 01 00 00 00 00 00 00 80 3f 00 00"
+);
+golden!(
+    dev_telemetry_transition,
+    DevMsg::Telemetry(Telemetry {
+        t_us: 1_000_000,
+        mode: Mode::Damping,
+        fault: Fault::LinkTimeout,
+        q: Vec::new(),
+        qd: Vec::new(),
+        tau: Vec::new(),
+        tracking_error: Vec::new(),
+        stability_index: 1.0,
+        transitions: 3,
+        last_transition: Some(Transition { t_us: 2000, from: Mode::Running, to: Mode::Damping, cause: TransitionCause::LinkTimeout }),
+    }),
+    "02 c0 84 3d 03 01 00 00 00 00 00 00 80 3f 03 01 d0 0f 01 03 04"
 );
 golden!(
     dev_identity,

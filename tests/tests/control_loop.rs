@@ -8,7 +8,7 @@ use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_
 use strider_firmware::link::Link;
 use strider_shared::envelope::{seal, unseal};
 use strider_shared::gait::{samples_crc, GaitTable, Interpolation, JointSample, Sample, TableHeader};
-use strider_shared::msg::{DevMsg, Fault, HostMsg, Mode};
+use strider_shared::msg::{DevMsg, Fault, HostMsg, Mode, TransitionCause};
 use strider_shared::schema::SCHEMA_HASH;
 use strider_shared::{FORMAT_VERSION, MAX_ENVELOPE};
 
@@ -228,6 +228,11 @@ fn telemetry_reports_mode_and_fault_of_a_transition() {
     let t = seen.expect("telemetry at the transition step");
     assert_eq!((t.mode, t.fault), (Mode::Running, Fault::None));
     assert!(t.stability_index.is_finite(), "S_H on four feet: {}", t.stability_index);
+    // the transition itself, with its cause, and the count since boot
+    let start = t.last_transition.expect("the Start transition in telemetry");
+    assert_eq!((start.to, start.cause), (Mode::Running, TransitionCause::Start));
+    assert_eq!(t.transitions, r.ctl.stats().transitions);
+    let count = t.transitions;
     // an injected NaN: damping with fault NotFinite on the wire
     let mut q = standing_q();
     q[8] = f32::NAN;
@@ -240,6 +245,9 @@ fn telemetry_reports_mode_and_fault_of_a_transition() {
     }
     let t = seen.expect("telemetry at the transition step");
     assert_eq!((t.mode, t.fault), (Mode::Damping, Fault::NotFinite));
+    let nan = t.last_transition.expect("the NaN transition in telemetry");
+    assert_eq!((nan.from, nan.to, nan.cause), (Mode::Running, Mode::Damping, TransitionCause::NotFinite));
+    assert_eq!(t.transitions, count + 1);
 }
 
 fn tracking_rig() -> Rig {

@@ -401,6 +401,8 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 self.out.tau.get(..n).unwrap_or(&[]),
                 self.out.tracking_error.get(..n).unwrap_or(&[]),
                 self.out.s_h,
+                self.stats.transitions,
+                self.log.back().map(Transition::wire),
             );
             link.send_telemetry(t);
             self.stats.telemetry = self.stats.telemetry.wrapping_add(1);

@@ -29,7 +29,7 @@
 //! Torques per mode: Idle and Fault none; Damp `−d q̇`; Hold the active law on
 //! the posture captured on entry; Track the active law on the gait table.
 
-use strider_shared::msg::{Fault, Mode};
+use strider_shared::msg::{Fault, Mode, TransitionCause};
 
 /// What the controller is doing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,6 +94,25 @@ impl Cause {
         }
     }
 
+    /// The wire's cause (telemetry's `last_transition`): one to one.
+    pub fn wire(self) -> TransitionCause {
+        match self {
+            Cause::Start => TransitionCause::Start,
+            Cause::Hold => TransitionCause::Hold,
+            Cause::Damp => TransitionCause::Damp,
+            Cause::Stop => TransitionCause::Stop,
+            Cause::LinkTimeout => TransitionCause::LinkTimeout,
+            Cause::Tilt => TransitionCause::Tilt,
+            Cause::Unstable => TransitionCause::Unstable,
+            Cause::JointLimit => TransitionCause::JointLimit,
+            Cause::NotFinite => TransitionCause::NotFinite,
+            Cause::OutOfRange => TransitionCause::OutOfRange,
+            Cause::SensorLost => TransitionCause::SensorLost,
+            Cause::Internal => TransitionCause::Internal,
+            Cause::TableEnded => TransitionCause::TableEnded,
+        }
+    }
+
     /// Whether the cause is a safety event (not a host command).
     pub fn is_fault(self) -> bool {
         self.fault() != Fault::None
@@ -101,15 +120,14 @@ impl Cause {
 }
 
 impl ControlMode {
-    /// The wire's mode. The wire has no fault mode: [`ControlMode::Fault`] is
-    /// sent as `Mode::Stopped` (no torque) with a fault code.
+    /// The wire's mode.
     pub fn wire(self) -> Mode {
         match self {
             ControlMode::Idle => Mode::Idle,
             ControlMode::Hold => Mode::Holding,
             ControlMode::Track => Mode::Running,
             ControlMode::Damp => Mode::Damping,
-            ControlMode::Fault => Mode::Stopped,
+            ControlMode::Fault => Mode::Fault,
         }
     }
 
@@ -130,6 +148,18 @@ impl ControlMode {
             _ => return None,
         };
         Some(to)
+    }
+}
+
+impl Transition {
+    /// The wire's record of this transition (time wrapping at 2³² µs).
+    pub fn wire(&self) -> strider_shared::msg::Transition {
+        strider_shared::msg::Transition {
+            t_us: (self.t_us & 0xFFFF_FFFF) as u32,
+            from: self.from.wire(),
+            to: self.to.wire(),
+            cause: self.cause.wire(),
+        }
     }
 }
 

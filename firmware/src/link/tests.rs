@@ -219,7 +219,7 @@ fn commands_and_queries() {
         DevMsg::Identity { identity, .. } => assert_eq!(identity.model_hash, 0xABCD),
         m => panic!("{m:?}"),
     }
-    let tel = Telemetry { t_us: 1, mode: Mode::Running, fault: Fault::None, q: Vec::new(), qd: Vec::new(), tau: Vec::new(), tracking_error: Vec::new(), stability_index: 0.5 };
+    let tel = Telemetry { t_us: 1, mode: Mode::Running, fault: Fault::None, q: Vec::new(), qd: Vec::new(), tau: Vec::new(), tracking_error: Vec::new(), stability_index: 0.5, transitions: 0, last_transition: None };
     r.link.send_telemetry(tel.clone());
     let mut buf = [0u8; MAX_ENVELOPE];
     let (class, n) = r.link.poll_outgoing(&mut buf).unwrap();
