@@ -1,6 +1,7 @@
 //! The composite-rigid-body algorithm: the joint-space inertia matrix.
 #![allow(clippy::indexing_slicing)] // see the module doc of `dynamics`
 
+use super::all_terms::world_placements;
 use crate::model::{Data, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
 
@@ -21,19 +22,23 @@ pub fn crba<T: Real, const NB: usize, const NV: usize>(
     if q.len() != model.nq() {
         return Err(ModelError::WrongConfigurationSize);
     }
-    let zeros = [T::zero(); 6];
+    let zeros = [T::zero(); NV];
+    world_placements(model, data, q, &zeros[..model.nv()]);
     for (i, b) in model.bodies.iter().enumerate() {
-        let iq = b.idx_q;
-        b.joint.calc(&q[iq..iq + b.nq()], &zeros[..b.nv()], &mut data.joint[i]);
-        let li = b.placement.compose(&data.joint[i].m);
-        data.li_m_i[i] = li;
-        let om = if b.parent == NO_PARENT { li } else { data.o_m_i[b.parent].compose(&li) };
-        data.o_m_i[i] = om;
-        for k in 0..b.nv() {
-            data.o_s[b.idx_v + k] = om.act_motion(&data.joint[i].s[k]);
-        }
-        data.ycrb[i] = b.inertia.transform_to_parent(&om);
+        data.ycrb[i] = b.inertia.transform_to_parent(&data.o_m_i[i]);
     }
+    mass_matrix_from_composites(model, data);
+    Ok(())
+}
+
+/// The backward pass of the CRBA: from the world-frame inertia of every body
+/// in `data.ycrb` and the world subspace columns `data.o_s`, accumulate the
+/// composite inertias (leaves to root, in place) and fill `data.m` (full,
+/// symmetric) and `data.f_crb`.
+pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+) {
     let nvt = model.nv();
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv, nvs) = (b.idx_v, b.nv(), b.nv_subtree);
@@ -58,5 +63,4 @@ pub fn crba<T: Real, const NB: usize, const NV: usize>(
             data.m[r][c] = data.m[c][r];
         }
     }
-    Ok(())
 }

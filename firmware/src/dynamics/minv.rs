@@ -11,6 +11,7 @@
 //! subtree, the forward pass propagates the parent's contributions.
 #![allow(clippy::indexing_slicing)] // see the module doc of `dynamics`
 
+use super::all_terms::world_placements;
 use super::linalg::spd_inverse;
 use crate::model::{Data, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
@@ -29,16 +30,9 @@ pub fn minv<T: Real, const NB: usize, const NV: usize>(
         return Err(ModelError::WrongConfigurationSize);
     }
     let nvt = model.nv();
-    let zeros = [T::zero(); 6];
+    let zeros = [T::zero(); NV];
+    world_placements(model, data, q, &zeros[..nvt]);
     for (i, b) in model.bodies.iter().enumerate() {
-        let iq = b.idx_q;
-        b.joint.calc(&q[iq..iq + b.nq()], &zeros[..b.nv()], &mut data.joint[i]);
-        let li = b.placement.compose(&data.joint[i].m);
-        data.li_m_i[i] = li;
-        data.o_m_i[i] = if b.parent == NO_PARENT { li } else { data.o_m_i[b.parent].compose(&li) };
-        for k in 0..b.nv() {
-            data.o_s[b.idx_v + k] = data.o_m_i[i].act_motion(&data.joint[i].s[k]);
-        }
         data.y[i] = b.inertia.to_inertia6();
     }
     for f in data.minv_f.iter_mut().take(nvt) {

@@ -8,6 +8,7 @@
 //! `< nv <= NV`), which is why these modules use plain indexing.
 
 pub mod aba;
+pub mod all_terms;
 pub mod centroidal;
 pub mod com;
 pub mod contact;
@@ -22,6 +23,7 @@ pub mod minv;
 pub mod rnea;
 
 pub use aba::{aba, aba_with_external_forces};
+pub use all_terms::{dynamics_terms, gravity_acceleration};
 pub use centroidal::{centroidal_momentum, centroidal_momentum_rate};
 pub use com::{center_of_mass, com_jacobian};
 pub use contact::{constrained_dynamics, Contact, ContactData, ContactKind};

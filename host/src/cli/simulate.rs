@@ -4,10 +4,12 @@
 //!
 //! Files written into `--out`: `trajectory.csv` (t, q, v, tau, each foot's
 //! mode and force), `indices.csv` (CoM, GCoM, ZMP, static margin, S_H, total
-//! normal force), `events.csv`, `simulation.json` (all of it, with the
-//! settings and summary), and the plots `joint_angles`, `contact_forces`,
-//! `support_polygon` (polygons with the GCoM and ZMP traces), `zmp`
-//! (ZMP and GCoM over time) and `s_h`, each as `.svg` and `.png`.
+//! normal force, FRI, the J_s1 integrand and its running integral; the last
+//! four only for flat feet, empty cells for point feet), `events.csv`,
+//! `simulation.json` (all of it, with the settings and summary; undefined
+//! values are null), and the plots `joint_angles`, `contact_forces`,
+//! `support_polygon` (polygons with the GCoM, ZMP and FRI traces), `zmp`
+//! (ZMP, FRI and GCoM over time) and `s_h`, each as `.svg` and `.png`.
 
 use crate::robots::{self, FloatingBase, RobotModel};
 use crate::sim::indices::{indices, Indices};
@@ -235,7 +237,8 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<i32> {
     let wall = started.elapsed().as_secs_f64();
     let stopped = res.err().map(|e| e.to_string());
 
-    let ix = indices(&model, &traj, 0.0, a.v_tip_max);
+    let kinds = vec![kind; feet.len()];
+    let ix = indices(&model, &traj, &kinds, 0.0, a.v_tip_max);
     write_outputs(&a, &model, &traj, &ix, &cfg, wall, stopped.as_deref(), sim.steps())?;
     if !a.no_plots {
         plots(&a.out, &model, &traj, &ix)?;
@@ -255,6 +258,9 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<i32> {
     );
     if let Some((v, t)) = ix.s_h_min {
         println!("S_H min {v:.4} kg·m²/s at t = {t:.3} s");
+    }
+    if let Some(j) = ix.js1 {
+        println!("J_s1 {j:.6e} m²·s");
     }
     println!("wrote {}", a.out.display());
     match stopped {
@@ -316,8 +322,10 @@ fn write_outputs(
         s.push('\n');
     }
     std::fs::write(a.out.join("trajectory.csv"), s)?;
-    let mut s = String::from("t,com_x,com_y,com_z,gcom_x,gcom_y,zmp_x,zmp_y,static_margin,s_h,total_fz\n");
+    let mut s = String::from("t,com_x,com_y,com_z,gcom_x,gcom_y,zmp_x,zmp_y,static_margin,s_h,total_fz,fri_x,fri_y,js1_integrand,js1\n");
+    let nan = f64::NAN;
     for x in &ix.samples {
+        let fri = x.fri.unwrap_or([nan; 2]);
         let vals = [
             x.t,
             x.com[0],
@@ -330,6 +338,10 @@ fn write_outputs(
             x.static_margin,
             x.s_h,
             x.total_fz,
+            fri[0],
+            fri[1],
+            x.js1_integrand.unwrap_or(nan),
+            x.js1.unwrap_or(nan),
         ];
         s.push_str(&vals.iter().map(|v| csv_f(*v)).collect::<Vec<_>>().join(","));
         s.push('\n');
@@ -352,6 +364,7 @@ fn write_outputs(
             "stopped_early": stopped,
             "s_h_min": ix.s_h_min,
             "static_margin_min": ix.static_margin_min,
+            "js1": ix.js1,
         },
         "events": traj.events,
         "samples": traj.samples,
@@ -526,23 +539,26 @@ fn plots(dir: &Path, model: &RobotModel, traj: &Trajectory, ix: &Indices) -> any
     }
     let gcom: Vec<(f64, f64)> = ix.samples.iter().map(|x| (x.gcom[0], x.gcom[1])).collect();
     let zmp: Vec<(f64, f64)> = ix.samples.iter().map(|x| (x.zmp[0], x.zmp[1])).collect();
-    plot_files(
-        dir,
-        "support_polygon",
-        "Support polygon, GCoM and ZMP",
-        "x (m)",
-        "y (m)",
-        &[("GCoM".into(), gcom), ("ZMP".into(), zmp)],
-        true,
-        &polys,
-    )?;
-    let series: Vec<Series> = vec![
+    let has_fri = ix.samples.iter().any(|x| x.fri.is_some());
+    let fri_at = |k: usize| -> Vec<(f64, f64)> { ix.samples.iter().filter_map(|x| x.fri.map(|f| (x.t, f[k]))).collect() };
+    let mut traces: Vec<Series> = vec![("GCoM".into(), gcom), ("ZMP".into(), zmp)];
+    if has_fri {
+        traces.push(("FRI".into(), ix.samples.iter().filter_map(|x| x.fri.map(|f| (f[0], f[1]))).collect()));
+    }
+    let title = if has_fri { "Support polygon, GCoM, ZMP and FRI" } else { "Support polygon, GCoM and ZMP" };
+    plot_files(dir, "support_polygon", title, "x (m)", "y (m)", &traces, true, &polys)?;
+    let mut series: Vec<Series> = vec![
         ("ZMP x".into(), ix.samples.iter().map(|x| (x.t, x.zmp[0])).collect()),
         ("ZMP y".into(), ix.samples.iter().map(|x| (x.t, x.zmp[1])).collect()),
-        ("GCoM x".into(), ix.samples.iter().map(|x| (x.t, x.gcom[0])).collect()),
-        ("GCoM y".into(), ix.samples.iter().map(|x| (x.t, x.gcom[1])).collect()),
     ];
-    plot_files(dir, "zmp", "ZMP and GCoM", "t (s)", "m", &series, false, &[])?;
+    if has_fri {
+        series.push(("FRI x".into(), fri_at(0)));
+        series.push(("FRI y".into(), fri_at(1)));
+    }
+    series.push(("GCoM x".into(), ix.samples.iter().map(|x| (x.t, x.gcom[0])).collect()));
+    series.push(("GCoM y".into(), ix.samples.iter().map(|x| (x.t, x.gcom[1])).collect()));
+    let title = if has_fri { "ZMP, FRI and GCoM" } else { "ZMP and GCoM" };
+    plot_files(dir, "zmp", title, "t (s)", "m", &series, false, &[])?;
     let sh: Vec<Series> = vec![
         ("S_H".into(), ix.samples.iter().map(|x| (x.t, x.s_h)).collect()),
     ];

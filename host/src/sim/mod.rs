@@ -6,7 +6,8 @@
 //! Floquet analysis of periodic motions (Sect. 3.1).
 //!
 //! One concept per file: [`integrator`], [`events`], [`contact_mode`],
-//! [`mode_dynamics`] (forces and impacts in a mode), [`terrain`],
+//! [`mode_dynamics`] (forces and impacts in a mode), [`held`] (the fast
+//! path of held contacts), [`terrain`],
 //! [`controller`], [`config`], [`simulator`] (the event-driven loop),
 //! [`trajectory`], [`floquet`], [`error`].
 
@@ -16,6 +17,7 @@ pub mod controller;
 pub mod error;
 pub mod events;
 pub mod floquet;
+pub mod held;
 pub mod indices;
 pub mod integrator;
 pub mod mode_dynamics;

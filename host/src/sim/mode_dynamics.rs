@@ -3,9 +3,10 @@
 //! forces (eq. 1, with Coulomb friction for sliding feet) and the impact map
 //! (eq. 7).
 //!
-//! While every foot on the ground sticks, the firmware's
-//! [`constrained_dynamics`] gives the forces and accelerations (the same code
-//! as on the robot), corrected by the Baumgarte term. Sliding feet, and
+//! While every foot on the ground sticks, [`HeldContacts`] gives the forces
+//! and accelerations (the equations of the firmware's [`constrained_dynamics`],
+//! tested against it, from one kinematics pass and the sparse factor of `M`),
+//! corrected by the Baumgarte term. Sliding feet, and
 //! contacts with dependent rows (a planar model: the out-of-plane rows of
 //! its contact jacobian are zero), go through [`Plant::general_contact`]:
 //! rows whose jacobian is zero are dropped, a sliding foot keeps only its
@@ -17,9 +18,9 @@ use super::config::SimConfig;
 use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::controller::{ActuatorFn, Controller};
 use super::error::SimError;
+use super::held::HeldContacts;
 use super::integrator::Ode;
 use super::terrain::Terrain;
-use super::tree_factor::TreeFactor;
 use nalgebra::{DMatrix, DVector};
 use strider_firmware::dynamics::linalg::cholesky_solve;
 use strider_firmware::dynamics::{
@@ -77,12 +78,9 @@ pub struct Plant<const NB: usize, const NV: usize> {
     /// The time of the last evaluation.
     pub last_t: f64,
     qn: Vec<f64>,
-    tf: Box<TreeFactor<NV>>,
-    y: Box<[[f64; NV]; NC]>,
-    /// Per foot: the dofs that move it (ascending).
-    support: Vec<Vec<usize>>,
-    /// Per pair of feet: the dofs that move both.
-    common: Vec<Vec<Vec<usize>>>,
+    /// The held-contact system of the last state evaluated with every foot
+    /// on the ground sticking.
+    held: Box<HeldContacts<NV>>,
 }
 
 fn mat_rows(m: &Mat3<f64>) -> [[f64; 3]; 3] {
@@ -106,23 +104,7 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
             }
         }
         let nf = feet.len();
-        let tf = TreeFactor::new(&model);
-        let support: Vec<Vec<usize>> = feet
-            .iter()
-            .map(|f| {
-                let body = model.frames.get(f.frame).map(|fr| fr.body).unwrap_or(0);
-                let b = &model.bodies[body];
-                if b.nv() == 0 {
-                    Vec::new()
-                } else {
-                    tf.support(b.idx_v + b.nv() - 1)
-                }
-            })
-            .collect();
-        let common = support
-            .iter()
-            .map(|a| support.iter().map(|b| a.iter().copied().filter(|i| b.contains(i)).collect()).collect())
-            .collect();
+        let held = Box::new(HeldContacts::new(&model, &feet));
         Plant {
             data: Box::default(),
             cd: Box::default(),
@@ -139,10 +121,7 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
             last_tau: vec![0.0; nv],
             last_t: 0.0,
             qn: vec![0.0; model.nq()],
-            tf: Box::new(tf),
-            y: Box::new([[0.0; NV]; NC]),
-            support,
-            common,
+            held,
             model,
         }
     }
@@ -190,6 +169,10 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
     /// Forward kinematics at `(q, v)` and the kinematics of every foot.
     pub fn foot_kinematics(&mut self, q: &[f64], v: &[f64], out: &mut Vec<FootKin>) -> Result<(), SimError> {
         self.normalized_q(q)?;
+        if self.held.kinematics_for(&self.qn, v) {
+            out.clone_from(&self.held.kin);
+            return Ok(());
+        }
         forward_kinematics(&self.model, &mut self.data, &self.qn, Some(v), None)?;
         out.clear();
         for f in &self.feet {
@@ -230,119 +213,19 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
         r
     }
 
-    /// All feet on the ground stick: eq. 1 with the firmware's kinematics,
-    /// jacobians, drifts, nonlinear effects and CRBA, solved through the
-    /// sparse `Lᵀ D L` factor of `M` ([`TreeFactor`]): `Yᵀ = L⁻ᵀ Jᵀ`, the
-    /// Delassus matrix `Y D⁻¹ Yᵀ` by Cholesky, `q̈ = M⁻¹ (τ − nle + Jᵀ λ)`.
-    /// The same equations as [`constrained_dynamics`] (tested against it),
-    /// at a fraction of the cost of the dense `M⁻¹`; plus the Baumgarte term.
+    /// All feet on the ground stick: eq. 1 with the Baumgarte term, by
+    /// [`HeldContacts`] (one kinematics pass, the sparse `Lᵀ D L` factor of
+    /// `M` and the Delassus matrix; the same equations as
+    /// [`constrained_dynamics`], tested against it). The factorization is
+    /// kept and reused while the state and the modes stay the same (a
+    /// sampled controller's new torques at the end of a step).
     fn stick_fast(&mut self, q: &[f64], v: &[f64], tau: &[f64]) -> Result<(), SimError> {
         let nv = self.model.nv();
-        forward_kinematics(&self.model, &mut self.data, q, Some(v), None)?;
-        compute_joint_jacobians(&self.model, &mut self.data);
-        let (kp, kd) = self.cfg.baumgarte.map(|b| (b.kp, b.kd)).unwrap_or((0.0, 0.0));
-        let mut k = 0;
-        let mut jf = [[0.0; NV]; 6];
-        let mut rot = [Mat3::identity(); 8];
-        let y = &mut *self.y;
-        let mut rhs = [0.0; NC];
-        for (fi, f) in self.feet.iter().enumerate() {
-            if !self.modes[fi].in_contact() {
-                continue;
-            }
-            let rows = f.kind.rows();
-            if k + rows > NC {
-                return Err(SimError::Model(ModelError::TooManyContacts));
-            }
-            let m = frame_placement(&self.model, &self.data, f.frame)?;
-            if let Some(r) = rot.get_mut(fi) {
-                *r = m.rot;
-            }
-            let e = m.trans - Vec3::from_array(self.modes[fi].anchor);
-            let (rf, e6) = match f.kind {
-                ContactKind::Point => (ReferenceFrame::LocalWorldAligned, [e.x, e.y, e.z, 0.0, 0.0, 0.0]),
-                ContactKind::Flat => {
-                    let el = m.rot.tr_mul_vec(e);
-                    (ReferenceFrame::Local, [el.x, el.y, el.z, 0.0, 0.0, 0.0])
-                }
-            };
-            frame_jacobian(&self.model, &self.data, f.frame, rf, &mut jf)?;
-            let d = frame_drift(&self.model, &self.data, f.frame, rf)?;
-            for j in 0..rows {
-                let g = match f.kind {
-                    ContactKind::Point => d.lin.get(j),
-                    ContactKind::Flat => d.get(j),
-                };
-                let mut jv = 0.0;
-                for c in 0..nv {
-                    jv += jf[j][c] * v[c];
-                }
-                // J q̈ = −γ − kd J v − kp e
-                rhs[k + j] = -g - kd * jv - kp * e6[j];
-                self.cd.j[k + j] = jf[j];
-                y[k + j] = jf[j];
-            }
-            k += rows;
+        if !self.held.prepared_for(q, v, &self.modes) {
+            self.held.prepare(&self.model, &mut self.data, &self.feet, &self.modes, q, v, self.cfg.baumgarte)?;
         }
-        nonlinear_effects(&self.model, &mut self.data, q, v)?;
-        strider_firmware::dynamics::crba(&self.model, &mut self.data, q)?;
-        self.tf.factor(&self.data.m)?;
-        let mut ddq0 = [0.0; NV];
-        for i in 0..nv {
-            ddq0[i] = tau[i] - self.data.nle[i];
-        }
-        self.tf.solve(&mut ddq0[..nv]);
-        // the foot of each row
-        let mut row_foot = [0usize; NC];
-        let mut r = 0;
-        for (fi, f) in self.feet.iter().enumerate() {
-            if self.modes[fi].in_contact() {
-                for _ in 0..f.kind.rows() {
-                    row_foot[r] = fi;
-                    r += 1;
-                }
-            }
-        }
-        for r in 0..k {
-            let sup = &self.support[row_foot[r]];
-            self.tf.solve_lt_sparse(&mut y[r][..nv], sup);
-            let mut s = 0.0;
-            for &c in sup {
-                s += self.cd.j[r][c] * ddq0[c];
-            }
-            rhs[r] -= s;
-        }
-        let mut dinv = [0.0; NV];
-        for i in 0..nv {
-            dinv[i] = 1.0 / self.tf.d(i);
-        }
-        for r in 0..k {
-            for c in 0..=r {
-                let mut s = 0.0;
-                for &i in &self.common[row_foot[r]][row_foot[c]] {
-                    s += y[r][i] * y[c][i] * dinv[i];
-                }
-                self.cd.delassus[r][c] = s;
-                self.cd.delassus[c][r] = s;
-            }
-        }
-        let chol = strider_firmware::dynamics::linalg::cholesky(&mut self.cd.delassus, k);
-        chol?;
-        cholesky_solve(&self.cd.delassus, k, &mut rhs[..k]);
-        let mut z = [0.0; NV];
-        for r in 0..k {
-            let l = rhs[r];
-            for &i in &self.support[row_foot[r]] {
-                z[i] += y[r][i] * l;
-            }
-        }
-        for i in 0..nv {
-            z[i] *= dinv[i];
-        }
-        self.tf.solve_l(&mut z[..nv]);
-        for i in 0..nv {
-            self.last_ddq[i] = ddq0[i] + z[i];
-        }
+        self.held.solve(tau, &mut self.last_ddq[..nv]);
+        let l = &self.held.lambda;
         let mut r = 0;
         for (fi, f) in self.feet.iter().enumerate() {
             let st = &mut self.modes[fi];
@@ -351,14 +234,13 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
                 st.moment = [0.0; 3];
                 continue;
             }
-            let l = &rhs;
             match f.kind {
                 ContactKind::Point => {
                     st.force = [l[r], l[r + 1], l[r + 2]];
                     st.moment = [0.0; 3];
                 }
                 ContactKind::Flat => {
-                    let rm = rot.get(fi).copied().unwrap_or(Mat3::identity());
+                    let rm = self.held.rot.get(fi).copied().unwrap_or(Mat3::identity());
                     st.force = rm.mul_vec(Vec3::new(l[r], l[r + 1], l[r + 2])).to_array();
                     st.moment = rm.mul_vec(Vec3::new(l[r + 3], l[r + 4], l[r + 5])).to_array();
                 }

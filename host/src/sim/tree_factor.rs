@@ -86,15 +86,16 @@ impl<const NV: usize> TreeFactor<NV> {
             let ak = &self.anc[k];
             // row k at k's ancestors: the entries the loop reads are never the
             // ones it has already overwritten (those are nearer ancestors)
-            let hk = self.h[k];
+            let (above, below) = self.h.split_at_mut(k);
+            let hk = &mut below[0];
             for (p, &i) in ak.iter().enumerate() {
                 let a = hk[i] / d;
                 // j runs over i and its ancestors: the tail of k's ancestor list
-                let hi = &mut self.h[i];
+                let hi = &mut above[i];
                 for &j in &ak[p..] {
                     hi[j] -= a * hk[j];
                 }
-                self.h[k][i] = a;
+                hk[i] = a;
             }
         }
         Ok(())

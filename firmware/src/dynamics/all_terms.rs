@@ -1,0 +1,188 @@
+//! One kinematics pass for the mass matrix, the nonlinear effects and the
+//! world-frame motion of every body (Pinocchio's `computeAllTerms`, for the
+//! terms a constrained forward dynamics needs).
+//!
+//! [`world_placements`] is the first pass that [`super::crba`] and
+//! [`super::minv`] share: joint states, placements and the world-frame
+//! subspace columns. [`dynamics_terms`] extends it with the world twists and
+//! bias accelerations and then computes `M(q)` by the composite-rigid-body
+//! algorithm and `C(q, v) v + g(q)` by a world-frame Newton-Euler pass on the
+//! same world inertias, so the joint transforms (and their sines and cosines)
+//! are evaluated once per call instead of once per algorithm.
+#![allow(clippy::indexing_slicing)] // see the module doc of `dynamics`
+
+use super::crba::mass_matrix_from_composites;
+use super::kinematics::gravity_motion;
+use crate::model::{Data, Model, ModelError, NO_PARENT};
+use crate::scalar::Real;
+use crate::spatial::{Force, Motion};
+
+/// The first pass of the world-frame algorithms at configuration `q`
+/// (length `nq`, checked by the caller) and joint velocity `v` (length `nv`;
+/// zeros when only placements are wanted): fills `data.joint` (joint
+/// transforms, subspaces, twists and biases), `data.li_m_i`, `data.o_m_i` and
+/// the world-frame subspace columns `data.o_s` (motions at the world origin,
+/// world axes).
+#[inline]
+pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+    q: &[T],
+    v: &[T],
+) {
+    for (i, b) in model.bodies.iter().enumerate() {
+        let (iq, iv) = (b.idx_q, b.idx_v);
+        b.joint.calc(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], &mut data.joint[i]);
+        let li = b.placement.compose(&data.joint[i].m);
+        data.li_m_i[i] = li;
+        let om = if b.parent == NO_PARENT { li } else { data.o_m_i[b.parent].compose(&li) };
+        data.o_m_i[i] = om;
+        for k in 0..b.nv() {
+            data.o_s[iv + k] = om.act_motion(&data.joint[i].s[k]);
+        }
+    }
+}
+
+/// The mass matrix, the nonlinear effects and the world-frame motion of every
+/// body at `(q, v)`, from one kinematics pass.
+///
+/// `q`: configuration (length `nq`); `v`: velocity (length `nv`). Fills
+/// * `data.m`: `M(q)` (nv × nv, symmetric, full; kg, kg·m, kg·m²), the same
+///   matrix as [`super::crba`];
+/// * `data.nle`: `C(q, v) v + g(q)` (N, N·m), as [`super::nonlinear_effects`];
+/// * `data.ov`: each body's spatial velocity in the world frame (at the world
+///   origin, world axes; m/s, rad/s);
+/// * `data.oa`: each body's spatial acceleration at `q̈ = 0` in the world
+///   frame, gravity included as a base acceleration `[-g; 0]` (m/s², rad/s²):
+///   subtract [`gravity_acceleration`] for the drift `J̇ q̇` of a jacobian;
+/// * `data.joint`, `data.li_m_i`, `data.o_m_i`, `data.o_s` (as
+///   [`world_placements`]), `data.ycrb` (world composite inertias),
+///   `data.f_crb`.
+///
+/// Not filled: the body-frame fields `data.v`, `data.a`, `data.f`. The
+/// Newton-Euler pass runs on world-frame quantities: each body's world inertia
+/// `ᵒI_i` (needed by the CRBA anyway) gives its wrench
+/// `ᵒf_i = ᵒI_i ᵒa_i + ᵒv_i ×* ᵒI_i ᵒv_i`, the subtree wrenches are plain sums,
+/// and `nle_k = (ᵒS_k)ᵀ ᵒf_body(k)`.
+pub fn dynamics_terms<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+    q: &[T],
+    v: &[T],
+) -> Result<(), ModelError> {
+    model.check_qv(q, v)?;
+    world_placements(model, data, q, v);
+    let a0 = gravity_motion(model);
+    let mut of = [Force::zeros(); NB];
+    for (i, b) in model.bodies.iter().enumerate() {
+        let (iv, nv) = (b.idx_v, b.nv());
+        let om = data.o_m_i[i];
+        // the joint twist in the world: Σ ᵒS_k v_k
+        let mut vj = Motion::zeros();
+        for k in 0..nv {
+            vj += data.o_s[iv + k].scale(v[iv + k]);
+        }
+        let (vp, ap) = if b.parent == NO_PARENT { (Motion::zeros(), a0) } else { (data.ov[b.parent], data.oa[b.parent]) };
+        let ov = vp + vj;
+        let mut oa = ap + ov.cross(&vj);
+        if b.joint.axis_index().is_none() {
+            oa += om.act_motion(&data.joint[i].c);
+        }
+        data.ov[i] = ov;
+        data.oa[i] = oa;
+        let oi = b.inertia.transform_to_parent(&om);
+        data.ycrb[i] = oi;
+        of[i] = oi.mul_motion(&oa) + ov.cross_force(&oi.mul_motion(&ov));
+    }
+    mass_matrix_from_composites(model, data);
+    for (i, b) in model.bodies.iter().enumerate().rev() {
+        for r in b.idx_v..b.idx_v + b.nv() {
+            data.nle[r] = data.o_s[r].dot(&of[i]);
+        }
+        if b.parent != NO_PARENT {
+            let fi = of[i];
+            of[b.parent] += fi;
+        }
+    }
+    Ok(())
+}
+
+/// The base acceleration `[-g; 0]` that [`dynamics_terms`] includes in
+/// `data.oa` (world frame).
+pub fn gravity_acceleration<T: Real, const NB: usize, const NV: usize>(model: &Model<T, NB, NV>) -> Motion<T> {
+    gravity_motion(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{crba, forward_kinematics, nonlinear_effects};
+    use crate::model::Joint;
+    use crate::spatial::{Inertia, Mat3, Se3, Vec3};
+
+    /// A floating base with two three-joint legs (revolute about x, y, a
+    /// general axis), off-diagonal inertias and offsets.
+    fn model() -> Model<f64, 8, 16> {
+        let mut m = Model::new("two legs").unwrap();
+        let inertia = |mass: f64, c: [f64; 3]| {
+            let i = [[0.03, 0.001, -0.002], [0.001, 0.02, 0.0015], [-0.002, 0.0015, 0.025]];
+            Inertia::new(mass, Vec3::from_array(c), Mat3::from_f64(i))
+        };
+        let base = m.add_body("base", None, Joint::FreeFlyer, Se3::identity(), inertia(3.0, [0.01, -0.02, 0.03])).unwrap();
+        let axis = Vec3::new(0.3, 0.9, -0.2).scale(1.0 / (0.09f64 + 0.81 + 0.04).sqrt());
+        for (names, y) in [(["hip_l", "thigh_l", "shank_l"], 0.12), (["hip_r", "thigh_r", "shank_r"], -0.12)] {
+            let at = |x: f64, y: f64, z: f64| Se3::translation(Vec3::new(x, y, z));
+            let hip = m.add_body(names[0], Some(base), Joint::RevoluteX, at(0.2, y, -0.05), inertia(0.5, [0.0, 0.01, -0.04]));
+            let thigh = m.add_body(names[1], hip.ok(), Joint::RevoluteY, at(0.0, 0.03, -0.1), inertia(0.4, [0.01, 0.0, -0.08]));
+            m.add_body(names[2], thigh.ok(), Joint::revolute(axis), at(0.01, 0.0, -0.16), inertia(0.2, [0.0, -0.005, -0.07]))
+                .unwrap();
+        }
+        m
+    }
+
+    #[test]
+    fn matches_crba_and_rnea() {
+        let m = model();
+        let (nq, nv) = (m.nq(), m.nv());
+        let mut q: [f64; 16] = core::array::from_fn(|i| 0.3 * (1.3 * i as f64).sin());
+        let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
+        for x in &mut q[3..7] {
+            *x /= n;
+        }
+        let v: [f64; 16] = core::array::from_fn(|i| 0.7 * (0.9 * i as f64 + 0.4).cos());
+        let mut d: Data<f64, 8, 16> = Data::new();
+        crba(&m, &mut d, &q[..nq]).unwrap_or(());
+        nonlinear_effects(&m, &mut d, &q[..nq], &v[..nv]).unwrap_or(());
+        let (m_ref, nle_ref) = (d.m, d.nle);
+        forward_kinematics(&m, &mut d, &q[..nq], Some(&v[..nv]), None).unwrap_or(());
+        let (v_ref, a_ref, o_ref) = (d.v, d.a, d.o_m_i);
+        let mut d2: Data<f64, 8, 16> = Data::new();
+        assert!(dynamics_terms(&m, &mut d2, &q[..nq], &v[..nv]).is_ok());
+        for r in 0..nv {
+            for c in 0..nv {
+                assert!((d2.m[r][c] - m_ref[r][c]).abs() < 1e-13, "M[{r}][{c}] {} vs {}", d2.m[r][c], m_ref[r][c]);
+            }
+            assert!((d2.nle[r] - nle_ref[r]).abs() < 1e-12, "nle[{r}] {} vs {}", d2.nle[r], nle_ref[r]);
+        }
+        let g = gravity_acceleration(&m);
+        for i in 0..m.nbodies() {
+            // the world-frame motion is the body-frame motion of forward kinematics, transformed
+            let ov = o_ref[i].act_motion(&v_ref[i]);
+            let oa = o_ref[i].act_motion(&a_ref[i]);
+            let da = d2.oa[i] - g;
+            for k in 0..6 {
+                assert!((d2.ov[i].get(k) - ov.get(k)).abs() < 1e-13);
+                assert!((da.get(k) - oa.get(k)).abs() < 1e-12, "oa[{i}][{k}] {} vs {}", da.get(k), oa.get(k));
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_sizes_are_errors() {
+        let m = model();
+        let mut d: Data<f64, 8, 16> = Data::new();
+        let q = [0.0; 16];
+        assert_eq!(dynamics_terms(&m, &mut d, &q[..m.nq() - 1], &q[..m.nv()]), Err(ModelError::WrongConfigurationSize));
+        assert_eq!(dynamics_terms(&m, &mut d, &q[..m.nq()], &q[..m.nv() + 1]), Err(ModelError::WrongVelocitySize));
+    }
+}
