@@ -1,6 +1,7 @@
 //! Optimizer benchmarks: the evaluation of the transcribed biped walk at 100
 //! intervals (constraints, and constraints with the exact sparse Jacobian by
-//! dual numbers), and the transcription itself.
+//! dual numbers, the exact Hessian of the Lagrangian by second-order dual
+//! numbers), and the transcription itself.
 //!
 //! `cargo bench -p strider-host --bench optimize`
 
@@ -36,6 +37,15 @@ fn bench(c: &mut Criterion) {
             k += 1;
             y[5] += 1e-9 * k as f64;
             black_box(tr.eval(&y, true).jac.len())
+        })
+    });
+    let lam = vec![0.5; tr.m()];
+    let mut hv = vec![0.0; tr.hrow.len()];
+    let _ = tr.eval(&x, true);
+    c.bench_function("biped walk 100 intervals: exact Hessian of the Lagrangian (jacobian cached)", |b| {
+        b.iter(|| {
+            tr.hessian(&x, 1.0, &lam, &mut hv);
+            black_box(hv[0])
         })
     });
     c.bench_function("biped walk 100 intervals: transcription (pattern)", |b| {

@@ -12,6 +12,9 @@ struct Hs071 {
     ghi: Vec<f64>,
     rows: Vec<usize>,
     cols: Vec<usize>,
+    hrows: Vec<usize>,
+    hcols: Vec<usize>,
+    exact: bool,
 }
 
 impl Hs071 {
@@ -23,6 +26,9 @@ impl Hs071 {
             ghi: vec![2e19, 40.0],
             rows: vec![0, 0, 0, 0, 1, 1, 1, 1],
             cols: vec![0, 1, 2, 3, 0, 1, 2, 3],
+            hrows: vec![0, 1, 1, 2, 2, 2, 3, 3, 3, 3],
+            hcols: vec![0, 0, 1, 0, 1, 2, 0, 1, 2, 3],
+            exact: true,
         }
     }
 }
@@ -65,14 +71,47 @@ impl SparseNlp for Hs071 {
             out[4 + k] = 2.0 * x[k];
         }
     }
+    fn hess_pattern(&self) -> (&[usize], &[usize]) {
+        if self.exact {
+            (&self.hrows, &self.hcols)
+        } else {
+            (&[], &[])
+        }
+    }
+    fn hess(&self, x: &[f64], s: f64, l: &[f64], out: &mut [f64]) {
+        out[0] = s * 2.0 * x[3] + 2.0 * l[1];
+        out[1] = s * x[3] + l[0] * x[2] * x[3];
+        out[2] = 2.0 * l[1];
+        out[3] = s * x[3] + l[0] * x[1] * x[3];
+        out[4] = l[0] * x[0] * x[3];
+        out[5] = 2.0 * l[1];
+        out[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
+        out[7] = s * x[0] + l[0] * x[0] * x[2];
+        out[8] = s * x[0] + l[0] * x[0] * x[1];
+        out[9] = 2.0 * l[1];
+    }
 }
 
 fn check(solver: &dyn NlpSolver) {
-    let opt = SolveOptions { max_iter: 500, max_seconds: 30.0, ..SolveOptions::default() };
-    let out = solver.solve(&Hs071::new(), &[1.0, 5.0, 5.0, 1.0], &opt);
-    println!("{}: {:?} f = {} after {} iterations, x = {:?}", solver.name(), out.status, out.objective, out.iterations, out.x);
-    assert!(out.status.converged(), "{}: {:?} {}", solver.name(), out.status, out.detail);
-    assert!((out.objective - 17.014_017_3).abs() < 1e-4, "{}: f = {}", solver.name(), out.objective);
+    let mut iters = Vec::new();
+    for exact in [true, false] {
+        let opt = SolveOptions { max_iter: 500, max_seconds: 30.0, exact_hessian: exact, ..SolveOptions::default() };
+        let nlp = Hs071 { exact, ..Hs071::new() };
+        let out = solver.solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &opt);
+        println!(
+            "{} (exact Hessian {exact}): {:?} f = {} after {} iterations, x = {:?}",
+            solver.name(),
+            out.status,
+            out.objective,
+            out.iterations,
+            out.x
+        );
+        assert!(out.status.converged(), "{}: {:?} {}", solver.name(), out.status, out.detail);
+        assert!((out.objective - 17.014_017_3).abs() < 1e-4, "{}: f = {}", solver.name(), out.objective);
+        iters.push(out.iterations);
+    }
+    // IPOPT's own example converges in 8 iterations with the exact Hessian
+    assert!(iters[0] <= 15, "{}: exact Hessian took {} iterations", solver.name(), iters[0]);
 }
 
 #[test]

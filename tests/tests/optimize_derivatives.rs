@@ -56,6 +56,66 @@ fn jacobian_matches_finite_differences() {
     eprintln!("jacobian vs central differences: worst relative error {worst:.2e}, gradient {worst_g:.2e}");
 }
 
+/// `σ ∇f + Jᵀλ` at `x`.
+fn lagrangian_gradient(tr: &Transcription, x: &[f64], sigma: f64, lam: &[f64]) -> Vec<f64> {
+    let e = tr.eval(x, true);
+    let mut g: Vec<f64> = e.grad.iter().map(|v| sigma * v).collect();
+    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
+        g[c] += lam[r] * e.jac[k];
+    }
+    g
+}
+
+#[test]
+fn hessian_matches_finite_differences() {
+    for (ankle, sigma) in [(false, 1.0), (true, 0.37)] {
+        let mut p = biped_problem(3);
+        p.robot.ankle_torque = ankle;
+        let s = Arc::new(Setup::new(&p).unwrap());
+        let fr = guess::uniform(&[1.0], 3);
+        let tr = Transcription::new(s, &fr);
+        let gp = guess::GuessParams { step_length: None, crouch: None };
+        let x = guess::heuristic(&tr, &gp);
+        // multipliers of both signs and of different sizes
+        let lam: Vec<f64> = (0..tr.m()).map(|r| ((r * 7919 % 113) as f64 / 56.0 - 1.0) * (1.0 + (r % 5) as f64)).collect();
+        let mut hv = vec![0.0; tr.hrow.len()];
+        tr.hessian(&x, sigma, &lam, &mut hv);
+        let n = tr.n;
+        let mut dense = vec![0.0; n * n];
+        for (k, (&r, &c)) in tr.hrow.iter().zip(&tr.hcol).enumerate() {
+            assert!(r >= c, "lower triangle");
+            dense[r * n + c] += hv[k];
+            if r != c {
+                dense[c * n + r] += hv[k];
+            }
+        }
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for c in 0..n {
+            let h = 1e-6 * (1.0 + x[c].abs());
+            let mut xp = x.clone();
+            xp[c] += h;
+            let mut xm = x.clone();
+            xm[c] -= h;
+            let gp_ = lagrangian_gradient(&tr, &xp, sigma, &lam);
+            let gm = lagrangian_gradient(&tr, &xm, sigma, &lam);
+            for r in 0..n {
+                let fd = (gp_[r] - gm[r]) / (2.0 * h);
+                let ad = dense[r * n + c];
+                let err = (fd - ad).abs() / (1.0 + fd.abs());
+                assert!(err < 2e-5, "ankle {ankle}: H[{r}][{c}]: fd {fd} vs exact {ad}");
+                worst = worst.max(err);
+                scale = scale.max(ad.abs());
+            }
+        }
+        assert!(scale > 1.0, "a Hessian that is not trivially zero");
+        eprintln!(
+            "ankle {ankle}: hessian vs central differences of the gradient of the Lagrangian: worst relative error {worst:.2e}; n {n}, {} nonzeros (lower)",
+            tr.hrow.len()
+        );
+    }
+}
+
 #[test]
 fn evaluation_timing() {
     let n = 100;
@@ -74,15 +134,24 @@ fn evaluation_timing() {
     y[3] += 1e-3;
     let _ = tr.eval(&y, false);
     let t4 = Instant::now();
+    let lam = vec![0.5; tr.m()];
+    let mut hv = vec![0.0; tr.hrow.len()];
+    tr.hessian(&y, 1.0, &lam, &mut hv);
+    let t5 = Instant::now();
+    tr.hessian(&y, 1.0, &lam, &mut hv);
+    let t6 = Instant::now();
     eprintln!(
-        "build {:?}, guess {:?}, eval+jac {:?}, eval {:?}; n {} m {} nnz {}",
+        "build {:?}, guess {:?}, eval+jac {:?}, eval {:?}, hessian (after eval+jac) {:?}, hessian (with eval+jac) {:?}; n {} m {} jacobian nnz {} hessian nnz {}",
         t1 - t0,
         t2 - t1,
         t3 - t2,
         t4 - t3,
+        t6 - t5,
+        t5 - t4,
         tr.n,
         tr.m(),
-        tr.jrow.len()
+        tr.jrow.len(),
+        tr.hrow.len()
     );
     let (v, row) = tr.max_violation(&x);
     eprintln!("guess violation {v:.3e} at {:?}", row.map(|r| tr.row_name(r)));

@@ -26,6 +26,46 @@ pub struct OptimizeArgs {
     /// Override the problem's NLP backend (`ripopt`, or `ipopt` in a build with `--features ipopt`).
     #[arg(long)]
     pub backend: Option<String>,
+    /// Override the problem's Hessian: `exact` (the exact Hessian of the Lagrangian) or `lbfgs`.
+    #[arg(long)]
+    pub hessian: Option<String>,
+    /// A backend option `NAME=VALUE` (repeatable; IPOPT's option names, e.g.
+    /// `print_timing_statistics=yes`, `linear_solver=ma27`).
+    #[arg(long = "option", value_name = "NAME=VALUE")]
+    pub options: Vec<String>,
+    /// Robustness study: solve from the heuristic guess, then from `N` random
+    /// perturbations of it, and count the solves that reach the same optimum
+    /// (converged, objective within 1 %). Writes `perturb.json` in `--out`.
+    #[arg(long, value_name = "N")]
+    pub perturb: Option<usize>,
+    /// Seed of the perturbations.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Size of the perturbations: each variable moves by up to this fraction
+    /// of (|value| + 0.05), uniformly at random, clipped to its bounds.
+    #[arg(long, default_value_t = 0.1)]
+    pub perturb_size: f64,
+}
+
+/// Apply the command line's solver overrides to `p`.
+pub fn apply_solver_overrides(
+    p: &mut GaitProblem,
+    backend: &Option<String>,
+    hessian: &Option<String>,
+    options: &[String],
+) -> anyhow::Result<()> {
+    if let Some(b) = backend {
+        p.solver.backend = b.clone();
+    }
+    if let Some(h) = hessian {
+        anyhow::ensure!(matches!(h.as_str(), "exact" | "lbfgs"), "--hessian: `exact` or `lbfgs`, not `{h}`");
+        p.solver.hessian = h.clone();
+    }
+    for o in options {
+        let (k, v) = o.split_once('=').with_context(|| format!("--option `{o}`: expected NAME=VALUE"))?;
+        p.solver.options.insert(k.trim().to_string(), v.trim().to_string());
+    }
+    Ok(())
 }
 
 /// Write the outputs of a solution into `dir`.
@@ -51,13 +91,14 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         p.grid.intervals = n;
         p.grid.refine_from.retain(|&m| m < n);
     }
-    if let Some(b) = &a.backend {
-        p.solver.backend = b.clone();
-    }
+    apply_solver_overrides(&mut p, &a.backend, &a.hessian, &a.options)?;
     if !a.quiet {
         p.solver.print_level = p.solver.print_level.max(5);
     }
     let name = if p.name.is_empty() { a.problem.display().to_string() } else { p.name.clone() };
+    if let Some(n) = a.perturb {
+        return perturb_study(&p, n, a.seed, a.perturb_size, &a.out);
+    }
     let sol = optimize::solve(&p, Start::Heuristic, &mut |line| eprintln!("{line}"))?;
     let r = write_outputs(&sol, &name, &a.out)?;
     println!(
@@ -75,4 +116,92 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
     }
     println!("wrote {}", a.out.display());
     Ok(if sol.outcome.status.converged() { 0 } else { 2 })
+}
+
+/// One solve of the robustness study.
+#[derive(serde::Serialize)]
+struct Trial {
+    seed: u64,
+    status: optimize::Status,
+    iterations: usize,
+    seconds: f64,
+    objective: f64,
+    max_violation: f64,
+    same_optimum: bool,
+}
+
+/// `--perturb N`: the heuristic guess on the first grid, then `n` random
+/// perturbations of it; a trial reaches the same optimum if it converges on
+/// every grid and its objective is within 1 % of the unperturbed solve's.
+fn perturb_study(p: &GaitProblem, n: usize, seed: u64, size: f64, out: &std::path::Path) -> anyhow::Result<i32> {
+    use rand::{Rng, SeedableRng};
+    use std::sync::Arc;
+    anyhow::ensure!(size.is_finite() && size >= 0.0, "--perturb-size must be a non-negative number");
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let s = Arc::new(optimize::Setup::new(p)?);
+    let first = p.grid.refine_from.first().copied().unwrap_or(p.grid.intervals);
+    let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
+    let tr = optimize::Transcription::new(s, &optimize::guess::uniform(&shares, first));
+    let gp = optimize::guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch };
+    let x0 = optimize::guess::heuristic(&tr, &gp);
+    let run = |x: Vec<f64>| optimize::solve(p, Start::Point(x), &mut |_| {});
+    let reference = run(x0.clone())?;
+    let ref_ok = reference.stages.iter().all(|st| st.status.converged());
+    let fref = reference.outcome.objective;
+    let trial = |seed: u64, sol: &optimize::Solution| {
+        let ok = sol.stages.iter().all(|st| st.status.converged());
+        let last = sol.stages.last();
+        Trial {
+            seed,
+            status: sol.outcome.status.clone(),
+            iterations: sol.stages.iter().map(|st| st.iterations).sum(),
+            seconds: sol.stages.iter().map(|st| st.seconds).sum(),
+            objective: sol.outcome.objective,
+            max_violation: last.map(|st| st.max_violation).unwrap_or(f64::NAN),
+            same_optimum: ok && ref_ok && ((sol.outcome.objective - fref).abs() <= 0.01 * fref.abs()),
+        }
+    };
+    let r0 = trial(0, &reference);
+    eprintln!(
+        "reference (heuristic guess): {:?}, {} iterations, {:.2} s, objective {:.6}",
+        r0.status, r0.iterations, r0.seconds, r0.objective
+    );
+    let mut trials = Vec::new();
+    for k in 0..n {
+        let ts = seed.wrapping_mul(1000).wrapping_add(k as u64);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ts);
+        let x: Vec<f64> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| (v + size * (v.abs() + 0.05) * rng.gen_range(-1.0..1.0)).clamp(tr.xl[i], tr.xu[i]))
+            .collect();
+        let sol = run(x)?;
+        let t = trial(ts, &sol);
+        eprintln!(
+            "trial {}/{n} (seed {ts}): {:?}, {} iterations, {:.2} s, objective {:.6}{}",
+            k + 1,
+            t.status,
+            t.iterations,
+            t.seconds,
+            t.objective,
+            if t.same_optimum { "" } else { "  (different)" }
+        );
+        trials.push(t);
+    }
+    let same = trials.iter().filter(|t| t.same_optimum).count();
+    println!(
+        "{}: {same} of {n} perturbed starts reach the optimum of the heuristic guess ({:.6}) within 1 % (perturbation {size}, seed {seed})",
+        if p.name.is_empty() { "problem" } else { &p.name },
+        fref
+    );
+    let j = serde_json::json!({
+        "perturbation": size,
+        "seed": seed,
+        "reference": r0,
+        "trials": trials,
+        "same_optimum": same,
+        "count": n,
+    });
+    std::fs::write(out.join("perturb.json"), serde_json::to_string_pretty(&j)?)?;
+    Ok(if ref_ok && same * 10 >= n * 9 { 0 } else { 2 })
 }

@@ -27,6 +27,12 @@ pub struct SweepArgs {
     /// Override the problem's NLP backend.
     #[arg(long)]
     pub backend: Option<String>,
+    /// Override the problem's Hessian: `exact` or `lbfgs`.
+    #[arg(long)]
+    pub hessian: Option<String>,
+    /// A backend option `NAME=VALUE` (repeatable).
+    #[arg(long = "option", value_name = "NAME=VALUE")]
+    pub options: Vec<String>,
     /// Override the problem's grid size (intervals of the final grid).
     #[arg(long)]
     pub intervals: Option<usize>,
@@ -156,9 +162,7 @@ pub fn sweep(base: &GaitProblem, speeds: &[f64], jobs: usize, dir: Option<&std::
 /// Run `strider sweep`.
 pub fn run(a: SweepArgs) -> anyhow::Result<i32> {
     let mut base = GaitProblem::load(&a.problem)?;
-    if let Some(b) = &a.backend {
-        base.solver.backend = b.clone();
-    }
+    super::optimize::apply_solver_overrides(&mut base, &a.backend, &a.hessian, &a.options)?;
     if let Some(n) = a.intervals {
         base.grid.intervals = n;
         base.grid.refine_from.retain(|&m| m < n);

@@ -98,3 +98,72 @@ impl Ad {
         }
     }
 }
+
+/// The second-order dual number of the Hessian passes: `re.eps` carries the
+/// inner directions, `eps[l].re` the outer ones, `eps[l].eps[k]` the second
+/// derivative along outer direction `l` and inner direction `k`.
+pub type D88 = Dual<D8, CHUNK>;
+
+/// Workspace for weighted Hessians ([`D88`]).
+pub struct Ad2 {
+    /// Second-order dual workspace.
+    pub h: Ws<D88>,
+    zh: Vec<D88>,
+    outh: Vec<D88>,
+}
+
+impl Ad2 {
+    /// A workspace for `model`.
+    pub fn new(model: &Model<f64, NB, NV>) -> Self {
+        Ad2 { h: Ws::new(model), zh: Vec::new(), outh: Vec::new() }
+    }
+
+    /// The weighted Hessian `H = Σ_r w_r ∇²f_r(z)` on the inputs `vars`
+    /// (indices into `z`; every other input is held constant), into `h`
+    /// (row-major, `vars.len()²`, symmetric). `vars` is split into chunks of
+    /// [`CHUNK`]; only the chunk pairs `(a, b)`, `a <= b`, listed in `pairs`
+    /// are computed (one [`D88`] pass each: inner seeds on chunk `a`, outer on
+    /// chunk `b`); the entries of the other pairs are left zero.
+    pub fn hessian<F: Func>(
+        &mut self,
+        f: &F,
+        z: &[f64],
+        w: &[f64],
+        vars: &[usize],
+        pairs: &[(usize, usize)],
+        h: &mut Vec<f64>,
+    ) {
+        let na = vars.len();
+        h.clear();
+        h.resize(na * na, 0.0);
+        for &(a, b) in pairs {
+            self.zh.clear();
+            self.zh.extend(z.iter().map(|&x| D88::constant(D8::constant(x))));
+            for k in 0..CHUNK {
+                if let Some(&i) = vars.get(a * CHUNK + k) {
+                    self.zh[i].re.eps[k] = 1.0;
+                }
+                if let Some(&i) = vars.get(b * CHUNK + k) {
+                    self.zh[i].eps[k].re = 1.0;
+                }
+            }
+            self.outh.clear();
+            f.eval(&mut self.h, &self.zh, &mut self.outh);
+            for l in 0..CHUNK {
+                let pi = b * CHUNK + l;
+                if pi >= na {
+                    break;
+                }
+                for k in 0..CHUNK {
+                    let pj = a * CHUNK + k;
+                    if pj >= na {
+                        break;
+                    }
+                    let s: f64 = self.outh.iter().zip(w).map(|(o, &wr)| wr * o.eps[l].eps[k]).sum();
+                    h[pi * na + pj] = s;
+                    h[pj * na + pi] = s;
+                }
+            }
+        }
+    }
+}

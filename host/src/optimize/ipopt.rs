@@ -141,6 +141,17 @@ extern "C" fn eval_g(n: Index, x: *mut Number, _new: Bool, m: Index, g: *mut Num
     out.iter().all(|v| v.is_finite()) as Bool
 }
 
+/// Write a triplet pattern into IPOPT's index arrays.
+fn copy_pattern(r: &[usize], c: &[usize], nele: Index, irow: *mut Index, jcol: *mut Index) -> Bool {
+    // SAFETY: irow and jcol have nele entries.
+    let (ir, jc) = unsafe { (std::slice::from_raw_parts_mut(irow, nele as usize), std::slice::from_raw_parts_mut(jcol, nele as usize)) };
+    for k in 0..(nele as usize).min(r.len()) {
+        ir[k] = r[k] as Index;
+        jc[k] = c[k] as Index;
+    }
+    1
+}
+
 extern "C" fn eval_jac_g(
     n: Index,
     x: *mut Number,
@@ -155,13 +166,7 @@ extern "C" fn eval_jac_g(
     let nlp = user(u).nlp;
     if values.is_null() {
         let (r, c) = nlp.jac_pattern();
-        // SAFETY: irow and jcol have nele entries.
-        let (ir, jc) = unsafe { (std::slice::from_raw_parts_mut(irow, nele as usize), std::slice::from_raw_parts_mut(jcol, nele as usize)) };
-        for k in 0..nele as usize {
-            ir[k] = r[k] as Index;
-            jc[k] = c[k] as Index;
-        }
-        return 1;
+        return copy_pattern(r, c, nele, irow, jcol);
     }
     let out = slice_mut(values, nele);
     nlp.jac(slice(x, n), out);
@@ -169,23 +174,34 @@ extern "C" fn eval_jac_g(
 }
 
 extern "C" fn eval_h(
-    _n: Index,
-    _x: *mut Number,
+    n: Index,
+    x: *mut Number,
     _new: Bool,
-    _of: Number,
-    _m: Index,
-    _l: *mut Number,
+    obj_factor: Number,
+    m: Index,
+    lambda: *mut Number,
     _newl: Bool,
-    _nele: Index,
-    _ir: *mut Index,
-    _jc: *mut Index,
-    _v: *mut Number,
-    _u: *mut c_void,
+    nele: Index,
+    irow: *mut Index,
+    jcol: *mut Index,
+    values: *mut Number,
+    u: *mut c_void,
 ) -> Bool {
-    0 // limited-memory Hessian: never called
+    let nlp = user(u).nlp;
+    let (r, c) = nlp.hess_pattern();
+    if r.len() != nele as usize {
+        return 0; // limited-memory mode: never called
+    }
+    if values.is_null() {
+        return copy_pattern(r, c, nele, irow, jcol);
+    }
+    let out = slice_mut(values, nele);
+    nlp.hess(slice(x, n), obj_factor, slice(lambda, m), out);
+    out.iter().all(|v| v.is_finite()) as Bool
 }
 
-/// IPOPT (system library, C interface), limited-memory Hessian.
+/// IPOPT (system library, C interface), with the NLP's exact Hessian of the
+/// Lagrangian or the limited-memory approximation.
 pub struct Ipopt;
 
 fn cs(s: &str) -> CString {
@@ -203,6 +219,8 @@ impl NlpSolver for Ipopt {
         let clip = |v: &[f64]| v.iter().map(|x| x.clamp(-1e19, 1e19)).collect::<Vec<f64>>();
         let (mut xl, mut xu, mut gl, mut gu) = (clip(xl), clip(xu), clip(gl), clip(gu));
         let nnz = nlp.jac_pattern().0.len();
+        let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
+        let nnz_h = if exact { nlp.hess_pattern().0.len() } else { 0 };
         let t0 = Instant::now();
         // SAFETY: the arrays live through the call; IPOPT copies them.
         let p = unsafe {
@@ -214,7 +232,7 @@ impl NlpSolver for Ipopt {
                 gl.as_mut_ptr(),
                 gu.as_mut_ptr(),
                 nnz as Index,
-                0,
+                nnz_h as Index,
                 0,
                 eval_f,
                 eval_g,
@@ -236,7 +254,8 @@ impl NlpSolver for Ipopt {
         // SAFETY: p is a live problem; the strings outlive the calls.
         unsafe {
             SetIntermediateCallback(p, intermediate);
-            AddIpoptStrOption(p, cs("hessian_approximation").into_raw(), cs("limited-memory").into_raw());
+            let ha = if exact { "exact" } else { "limited-memory" };
+            AddIpoptStrOption(p, cs("hessian_approximation").into_raw(), cs(ha).into_raw());
             AddIpoptStrOption(p, cs("mu_strategy").into_raw(), cs("adaptive").into_raw());
             AddIpoptNumOption(p, cs("tol").into_raw(), opt.tol);
             AddIpoptNumOption(p, cs("constr_viol_tol").into_raw(), opt.constr_tol);
@@ -248,6 +267,15 @@ impl NlpSolver for Ipopt {
                 AddIpoptNumOption(p, cs("mu_init").into_raw(), 1e-4);
                 AddIpoptNumOption(p, cs("bound_push").into_raw(), 1e-6);
                 AddIpoptNumOption(p, cs("bound_frac").into_raw(), 1e-6);
+            }
+            for (k, v) in &opt.extra {
+                if let Ok(i) = v.parse::<Index>() {
+                    AddIpoptIntOption(p, cs(k).into_raw(), i);
+                } else if let Ok(x) = v.parse::<f64>() {
+                    AddIpoptNumOption(p, cs(k).into_raw(), x);
+                } else {
+                    AddIpoptStrOption(p, cs(k).into_raw(), cs(v).into_raw());
+                }
             }
         }
         let mut x = x0.to_vec();

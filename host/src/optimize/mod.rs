@@ -140,6 +140,8 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             max_seconds: p.solver.max_seconds,
             print_level: p.solver.print_level,
             warm,
+            exact_hessian: p.solver.hessian == "exact",
+            extra: p.solver.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
         };
         let (eq, ineq) = tr.counts();
         log(&format!(

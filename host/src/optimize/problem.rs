@@ -311,7 +311,8 @@ pub struct SolverSpec {
     /// `"ripopt"` (pure Rust, default) or `"ipopt"` (needs the `ipopt` feature).
     #[serde(default = "default_backend")]
     pub backend: String,
-    /// `"lbfgs"` (default) or `"exact"` (the exact Hessian of the Lagrangian).
+    /// `"exact"` (default: the exact Hessian of the Lagrangian) or `"lbfgs"`
+    /// (the limited-memory approximation).
     #[serde(default = "default_hessian")]
     pub hessian: String,
     /// Convergence tolerance (scaled KKT error).
@@ -335,6 +336,11 @@ pub struct SolverSpec {
     /// 1.5 kg quadruped).
     #[serde(default = "default_torque_unit")]
     pub torque_unit: f64,
+    /// Options passed through to the backend, name → value as a string
+    /// (IPOPT's option names, e.g. `nlp_scaling_method = "none"`; a value
+    /// that parses as an integer or a number is passed as one).
+    #[serde(default)]
+    pub options: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for SolverSpec {
@@ -348,6 +354,7 @@ impl Default for SolverSpec {
             max_seconds: default_time(),
             print_level: 0,
             torque_unit: default_torque_unit(),
+            options: Default::default(),
         }
     }
 }
@@ -356,7 +363,7 @@ fn default_backend() -> String {
     "ripopt".into()
 }
 fn default_hessian() -> String {
-    "lbfgs".into()
+    "exact".into()
 }
 fn default_torque_unit() -> f64 {
     50.0

@@ -28,6 +28,14 @@ pub trait SparseNlp {
     fn g(&self, x: &[f64], out: &mut [f64]);
     /// Jacobian values in pattern order.
     fn jac(&self, x: &[f64], out: &mut [f64]);
+    /// Pattern of the Hessian of the Lagrangian (rows, columns; lower
+    /// triangle, `row >= col`), empty if the NLP provides none.
+    fn hess_pattern(&self) -> (&[usize], &[usize]) {
+        (&[], &[])
+    }
+    /// Values of the Hessian of the Lagrangian `σ ∇²f + Σ λ_i ∇²g_i` in
+    /// pattern order.
+    fn hess(&self, _x: &[f64], _sigma: f64, _lambda: &[f64], _out: &mut [f64]) {}
 }
 
 /// Options common to the backends.
@@ -45,11 +53,26 @@ pub struct SolveOptions {
     pub print_level: u8,
     /// Start from a converged solution (smaller barrier parameter, pushed less).
     pub warm: bool,
+    /// Use the NLP's exact Hessian of the Lagrangian (if it provides one);
+    /// otherwise the limited-memory (L-BFGS) approximation.
+    pub exact_hessian: bool,
+    /// Extra backend options (`name`, `value`), passed through as given
+    /// (IPOPT: numbers, integers or strings by the form of the value).
+    pub extra: Vec<(String, String)>,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { tol: 1e-6, constr_tol: 1e-6, max_iter: 1000, max_seconds: 300.0, print_level: 0, warm: false }
+        SolveOptions {
+            tol: 1e-6,
+            constr_tol: 1e-6,
+            max_iter: 1000,
+            max_seconds: 300.0,
+            print_level: 0,
+            warm: false,
+            exact_hessian: true,
+            extra: Vec::new(),
+        }
     }
 }
 
@@ -102,12 +125,13 @@ pub trait NlpSolver {
 }
 
 /// The pure-Rust interior-point solver `ripopt` (IPOPT's algorithm), with the
-/// limited-memory (L-BFGS) Hessian approximation.
+/// NLP's exact Hessian or the limited-memory (L-BFGS) approximation.
 pub struct Ripopt;
 
 struct Adapter<'a> {
     nlp: &'a dyn SparseNlp,
     x0: &'a [f64],
+    exact: bool,
 }
 
 impl ripopt::NlpProblem for Adapter<'_> {
@@ -151,10 +175,18 @@ impl ripopt::NlpProblem for Adapter<'_> {
         vals.iter().all(|v| v.is_finite())
     }
     fn hessian_structure(&self) -> (Vec<usize>, Vec<usize>) {
-        (Vec::new(), Vec::new())
+        if !self.exact {
+            return (Vec::new(), Vec::new());
+        }
+        let (r, c) = self.nlp.hess_pattern();
+        (r.to_vec(), c.to_vec())
     }
-    fn hessian_values(&self, _x: &[f64], _new_x: bool, _obj_factor: f64, _lambda: &[f64], _vals: &mut [f64]) -> bool {
-        true
+    fn hessian_values(&self, x: &[f64], _new_x: bool, obj_factor: f64, lambda: &[f64], vals: &mut [f64]) -> bool {
+        if !self.exact {
+            return true;
+        }
+        self.nlp.hess(x, obj_factor, lambda, vals);
+        vals.iter().all(|v| v.is_finite())
     }
 }
 
@@ -163,17 +195,18 @@ impl NlpSolver for Ripopt {
         "ripopt"
     }
     fn solve(&self, nlp: &dyn SparseNlp, x0: &[f64], opt: &SolveOptions) -> SolveOutcome {
+        let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
         let o = ripopt::SolverOptions {
             tol: opt.tol,
             constr_viol_tol: opt.constr_tol,
             max_iter: opt.max_iter,
             max_wall_time: opt.max_seconds,
             print_level: opt.print_level,
-            hessian_approximation_lbfgs: true,
+            hessian_approximation_lbfgs: !exact,
             mu_init: if opt.warm { 1e-4 } else { 0.1 },
             ..Default::default()
         };
-        let adapter = Adapter { nlp, x0 };
+        let adapter = Adapter { nlp, x0, exact };
         let t0 = Instant::now();
         let r = ripopt::solve(&adapter, &o);
         let seconds = t0.elapsed().as_secs_f64();
@@ -223,5 +256,11 @@ impl SparseNlp for super::transcription::Transcription {
     }
     fn jac(&self, x: &[f64], out: &mut [f64]) {
         out.copy_from_slice(&self.eval(x, true).jac);
+    }
+    fn hess_pattern(&self) -> (&[usize], &[usize]) {
+        (&self.hrow, &self.hcol)
+    }
+    fn hess(&self, x: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
+        self.hessian(x, sigma, lambda, out);
     }
 }

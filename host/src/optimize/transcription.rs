@@ -23,7 +23,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 
-use super::ad::Ad;
+use super::ad::{Ad, Ad2, CHUNK};
 use super::funcs::{DefectFn, ImpactFn, Kind, LinFn, PointFn, RateFn, StartFn, INTEGRANDS};
 use super::setup::{Setup, SpeedMode};
 
@@ -82,10 +82,55 @@ struct Block {
     inputs: Vec<Vec<(usize, f64)>>,
     kinds: Vec<Kind>,
     rows: Vec<usize>,
-    /// (phase duration variable, quadrature weight) for integrand outputs.
-    quad: Option<(usize, f64)>,
+    /// (duration variable, quadrature weight) pairs for integrand outputs: an
+    /// integrand contributes `Σ wq·T · out` to its integral.
+    quad: Vec<(usize, f64)>,
     /// (output, input, coefficient, triplet).
     jmap: Vec<(usize, usize, f64, usize)>,
+    /// Nonzero (integrand output, input) pairs of the Jacobian.
+    ijac: Vec<(usize, usize)>,
+    /// Hessian: the inputs that enter nonlinearly (positions into `inputs`).
+    hvars: Vec<usize>,
+    /// Hessian: the chunk pairs of `hvars` with a nonzero entry.
+    hpairs: Vec<(usize, usize)>,
+    /// Hessian: (position i, position j ≤ i in `hvars`, coefficient, triplet).
+    hmap: Vec<(usize, usize, f64, usize)>,
+    /// Hessian cross terms duration × integrand: (output, input, coefficient
+    /// including the quadrature weight, triplet).
+    tmap: Vec<(usize, usize, f64, usize)>,
+}
+
+impl Block {
+    fn new(label: String, f: F, inputs: Vec<Vec<(usize, f64)>>, kinds: Vec<Kind>, quad: Vec<(usize, f64)>) -> Self {
+        Block {
+            f,
+            label,
+            inputs,
+            kinds,
+            rows: Vec::new(),
+            quad,
+            jmap: Vec::new(),
+            ijac: Vec::new(),
+            hvars: Vec::new(),
+            hpairs: Vec::new(),
+            hmap: Vec::new(),
+            tmap: Vec::new(),
+        }
+    }
+
+    /// A key for the structure of the function (blocks with equal keys have
+    /// equal Hessian sparsity in input space), or `None` if it is linear.
+    fn structure_key(&self) -> Option<String> {
+        let nin = self.inputs.len();
+        match &self.f {
+            F::Point(f) => Some(format!("point {:?} {nin}", f.stance)),
+            F::Defect(_) => Some(format!("defect {nin}")),
+            F::Rate(_) => Some(format!("rate {nin}")),
+            F::Start(f) => Some(format!("start {:?} {:?} {nin}", f.new_feet, f.still_feet)),
+            F::Impact(f) => Some(format!("impact {:?} {nin}", f.feet)),
+            F::Lin(_) => None,
+        }
+    }
 }
 
 enum F {
@@ -127,6 +172,11 @@ pub struct Eval {
     pub grad: Vec<f64>,
     /// Jacobian values (triplet order).
     pub jac: Vec<f64>,
+    /// Per block, the Jacobian rows of its integrand outputs (`outputs × inputs`,
+    /// row-major over all outputs; empty for blocks without integrands).
+    pub bjac: Vec<Vec<f64>>,
+    /// The gradients of the integrals (dense, one per integrand).
+    pub dint: Vec<Vec<f64>>,
 }
 
 /// The transcribed NLP.
@@ -151,10 +201,17 @@ pub struct Transcription {
     pub jrow: Vec<usize>,
     /// Jacobian columns.
     pub jcol: Vec<usize>,
+    /// Hessian of the Lagrangian: rows (lower triangle, `row >= col`).
+    pub hrow: Vec<usize>,
+    /// Hessian of the Lagrangian: columns.
+    pub hcol: Vec<usize>,
     blocks: Vec<Block>,
     x_first: usize,
     x_last: usize,
+    /// Hessian entries of the distance division: (row, column, triplet).
+    dmap: Vec<(usize, usize, usize)>,
     ad: RefCell<Ad>,
+    ad2: RefCell<Ad2>,
     cache: RefCell<Eval>,
     /// Seconds spent in function and derivative evaluation.
     pub eval_seconds: RefCell<f64>,
@@ -278,23 +335,23 @@ impl Transcription {
                 for r in 0..nr * pv.stance.len() {
                     inputs.push(vec![(pv.q(j) + 3 * nv + r, fs)]);
                 }
-                let w = if j % 2 == 1 {
-                    4.0 * pv.frac[k] / 6.0
+                // Simpson weights on the interval's own duration copy (equal
+                // to the phase duration at a feasible point): keeps the
+                // Hessian's duration rows local
+                let quad = if j % 2 == 1 {
+                    vec![(pv.tk[k], 4.0 * pv.frac[k] / 6.0)]
                 } else {
-                    let a = if k > 0 { pv.frac[k - 1] } else { 0.0 };
-                    let b = if k < pv.n { pv.frac[k] } else { 0.0 };
-                    (a + b) / 6.0
+                    let mut q = Vec::new();
+                    if k > 0 {
+                        q.push((pv.tk[k - 1], pv.frac[k - 1] / 6.0));
+                    }
+                    if k < pv.n {
+                        q.push((pv.tk[k], pv.frac[k] / 6.0));
+                    }
+                    q
                 };
                 let kinds = f.kinds();
-                blocks.push(Block {
-                    label: format!("{} point {j}", s.phases[p].name),
-                    f: F::Point(f),
-                    inputs,
-                    kinds,
-                    rows: Vec::new(),
-                    quad: Some((pv.t, w)),
-                    jmap: Vec::new(),
-                });
+                blocks.push(Block::new(format!("{} point {j}", s.phases[p].name), F::Point(f), inputs, kinds, quad));
             }
             for k in 0..pv.n {
                 let mut inputs = Vec::new();
@@ -311,28 +368,12 @@ impl Transcription {
                     ));
                 }
                 let f = DefectFn { nv, frac: pv.frac[k] };
-                blocks.push(Block {
-                    label: format!("{} interval {k}: collocation defect", s.phases[p].name),
-                    kinds: vec![Kind::Eq; 4 * nv],
-                    f: F::Defect(f),
-                    inputs,
-                    rows: Vec::new(),
-                    quad: None,
-                    jmap: Vec::new(),
-                });
+                blocks.push(Block::new(format!("{} interval {k}: collocation defect", s.phases[p].name), F::Defect(f), inputs, vec![Kind::Eq; 4 * nv], Vec::new()));
                 if let Some(rate) = s.rate_bound {
                     let mut inputs = range(pv.u(k, nu), nu);
                     inputs.extend(range(pv.u(k + 1, nu), nu));
                     inputs.push(one(pv.tk[k]));
-                    blocks.push(Block {
-                        label: format!("{} interval {k}: torque rate", s.phases[p].name),
-                        kinds: vec![Kind::Ineq; 2 * nu],
-                        f: F::Rate(RateFn { nu, frac: pv.frac[k], rate: rate / s.u_scale }),
-                        inputs,
-                        rows: Vec::new(),
-                        quad: None,
-                        jmap: Vec::new(),
-                    });
+                    blocks.push(Block::new(format!("{} interval {k}: torque rate", s.phases[p].name), F::Rate(RateFn { nu, frac: pv.frac[k], rate: rate / s.u_scale }), inputs, vec![Kind::Ineq; 2 * nu], Vec::new()));
                 }
             }
         }
@@ -371,26 +412,16 @@ impl Transcription {
                     inputs.push(vec![(first + r, is)]);
                 }
                 let f = ImpactFn { s: s.clone(), feet };
-                blocks.push(Block {
-                    label: format!("impact at the start of {}", s.phases[p].name),
-                    kinds: vec![Kind::Eq; nv],
-                    f: F::Impact(f),
-                    inputs,
-                    rows: Vec::new(),
-                    quad: None,
-                    jmap: Vec::new(),
-                });
+                blocks.push(Block::new(format!("impact at the start of {}", s.phases[p].name), F::Impact(f), inputs, vec![Kind::Eq; nv], Vec::new()));
                 let f = StartFn { s: s.clone(), new_feet: new_feet_of[p].clone(), still_feet: pv.stance.clone() };
                 let nout = new_feet_of[p].len() + nr * pv.stance.len();
-                blocks.push(Block {
-                    label: format!("{} start: touchdown height and stance-foot velocity", s.phases[p].name),
-                    kinds: vec![Kind::Eq; nout],
-                    f: F::Start(f),
-                    inputs: range(pv.q(0), 2 * nv),
-                    rows: Vec::new(),
-                    quad: None,
-                    jmap: Vec::new(),
-                });
+                blocks.push(Block::new(
+                    format!("{} start: touchdown height and stance-foot velocity", s.phases[p].name),
+                    F::Start(f),
+                    range(pv.q(0), 2 * nv),
+                    vec![Kind::Eq; nout],
+                    Vec::new(),
+                ));
             } else {
                 let mut rows = Vec::new();
                 let mut inputs = Vec::new();
@@ -474,6 +505,11 @@ impl Transcription {
             }
             for r in 0..b.kinds.len() {
                 if b.rows[r] == usize::MAX {
+                    for i in 0..nin {
+                        if nz[r * nin + i] {
+                            b.ijac.push((r, i));
+                        }
+                    }
                     continue;
                 }
                 for i in 0..nin {
@@ -493,6 +529,8 @@ impl Transcription {
             }
             // integrand rows keep their full dense pattern (used only for the gradient)
         }
+        let mut ad2 = Ad2::new(&s.model);
+        let (hrow, hcol, dmap) = hessian_pattern(&mut blocks, &mut ad2, &mut rng, x_first, x_last);
         Transcription {
             s,
             phases,
@@ -504,10 +542,14 @@ impl Transcription {
             gu,
             jrow,
             jcol,
+            hrow,
+            hcol,
             blocks,
             x_first,
             x_last,
+            dmap,
             ad: RefCell::new(ad),
+            ad2: RefCell::new(ad2),
             cache: RefCell::new(Eval::default()),
             eval_seconds: RefCell::new(0.0),
         }
@@ -558,19 +600,37 @@ impl Transcription {
         self.cache.borrow()
     }
 
-    fn compute(&self, x: &[f64], deriv: bool) -> Eval {
+    /// The weights of the integrands in the objective, `W_t / d^p_t`, and
+    /// their first and second derivatives with respect to the distance `d`.
+    fn objective_weights(&self, x: &[f64]) -> [[f64; INTEGRANDS]; 3] {
         let s = &self.s;
+        let d = self.distance(x);
+        let dsafe = if d.abs() > 1e-6 { d } else { 1e-6 };
+        let base = [s.weights[0], s.weights[1] / (s.mass * s.g), s.weights[2], s.weights[4]];
+        let per_distance = [true, true, false, false];
+        let mut w = [[0.0; INTEGRANDS]; 3];
+        for t in 0..INTEGRANDS {
+            if per_distance[t] {
+                w[0][t] = base[t] / dsafe;
+                w[1][t] = -base[t] / (dsafe * dsafe);
+                w[2][t] = 2.0 * base[t] / (dsafe * dsafe * dsafe);
+            } else {
+                w[0][t] = base[t];
+            }
+        }
+        w
+    }
+
+    fn compute(&self, x: &[f64], deriv: bool) -> Eval {
         let mut ad = self.ad.borrow_mut();
         let mut e = Eval { x: x.to_vec(), g: vec![0.0; self.m()], has_deriv: deriv, ..Default::default() };
+        let [w, dw, _] = self.objective_weights(x);
         if deriv {
             e.grad = vec![0.0; self.n];
             e.jac = vec![0.0; self.jrow.len()];
+            e.dint = (0..INTEGRANDS).map(|t| if w[t] != 0.0 { vec![0.0; self.n] } else { Vec::new() }).collect();
+            e.bjac = Vec::with_capacity(self.blocks.len());
         }
-        let d = self.distance(x);
-        let dsafe = if d.abs() > 1e-6 { d } else { 1e-6 };
-        // weight per integrand, and whether it is divided by the distance
-        let w = [s.weights[0] / dsafe, s.weights[1] / (s.mass * s.g * dsafe), s.weights[2], s.weights[4]];
-        let per_distance = [true, true, false, false];
         let (mut z, mut out, mut jac) = (Vec::new(), Vec::new(), Vec::new());
         for b in &self.blocks {
             z.clear();
@@ -584,16 +644,18 @@ impl Transcription {
             for (r, k) in b.kinds.iter().enumerate() {
                 match k {
                     Kind::Integrand(t) => {
-                        let (tv, wq) = b.quad.unwrap_or((0, 0.0));
-                        let tt = x[tv];
-                        e.integrals[*t] += tt * wq * out[r];
+                        let q: f64 = b.quad.iter().map(|&(tv, wq)| wq * x[tv]).sum();
+                        e.integrals[*t] += q * out[r];
                         if deriv && w[*t] != 0.0 {
-                            e.grad[tv] += w[*t] * wq * out[r];
+                            let di = &mut e.dint[*t];
+                            for &(tv, wq) in &b.quad {
+                                di[tv] += wq * out[r];
+                            }
                             for (i, inp) in b.inputs.iter().enumerate() {
                                 let dj = jac[r * nin + i];
                                 if dj != 0.0 {
                                     for &(v, c) in inp {
-                                        e.grad[v] += w[*t] * tt * wq * c * dj;
+                                        di[v] += q * c * dj;
                                     }
                                 }
                             }
@@ -606,15 +668,80 @@ impl Transcription {
                 for &(r, i, c, t) in &b.jmap {
                     e.jac[t] += c * jac[r * nin + i];
                 }
+                e.bjac.push(if b.ijac.is_empty() { Vec::new() } else { jac.clone() });
             }
         }
         e.f = (0..INTEGRANDS).map(|t| w[t] * e.integrals[t]).sum();
         if deriv {
-            let dd: f64 = (0..INTEGRANDS).filter(|&t| per_distance[t]).map(|t| w[t] * e.integrals[t] / dsafe).sum();
-            e.grad[self.x_last] -= dd;
-            e.grad[self.x_first] += dd;
+            for t in 0..INTEGRANDS {
+                if w[t] != 0.0 {
+                    for (g, d) in e.grad.iter_mut().zip(&e.dint[t]) {
+                        *g += w[t] * d;
+                    }
+                }
+            }
+            let dd: f64 = (0..INTEGRANDS).map(|t| dw[t] * e.integrals[t]).sum();
+            e.grad[self.x_last] += dd;
+            e.grad[self.x_first] -= dd;
         }
         e
+    }
+
+    /// The Hessian of the Lagrangian `σ ∇²f + Σ_r λ_r ∇²g_r` at `x`, in the
+    /// order of the pattern ([`Self::hrow`], [`Self::hcol`], lower triangle),
+    /// into `out`. Per block, a weighted Hessian of its function from
+    /// second-order dual numbers on its nonlinear inputs only, mapped through
+    /// the block's linear input map; plus the duration × integrand terms of the
+    /// quadrature and the terms of the division by the distance.
+    pub fn hessian(&self, x: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
+        let e = self.eval(x, true);
+        let t0 = std::time::Instant::now();
+        let mut ad2 = self.ad2.borrow_mut();
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let [w, dw, ddw] = self.objective_weights(x);
+        let (mut z, mut wr, mut h) = (Vec::new(), Vec::new(), Vec::new());
+        for (bi, b) in self.blocks.iter().enumerate() {
+            if b.hvars.is_empty() && b.tmap.is_empty() {
+                continue;
+            }
+            let q: f64 = b.quad.iter().map(|&(tv, wq)| wq * x[tv]).sum();
+            wr.clear();
+            wr.extend(b.kinds.iter().enumerate().map(|(r, k)| match k {
+                Kind::Integrand(t) => sigma * w[*t] * q,
+                _ => lambda[b.rows[r]],
+            }));
+            if !b.hvars.is_empty() && wr.iter().any(|&v| v != 0.0) {
+                z.clear();
+                z.extend(b.inputs.iter().map(|inp| inp.iter().map(|&(v, c)| c * x[v]).sum::<f64>()));
+                with_f!(&b.f, g => ad2.hessian(g, &z, &wr, &b.hvars, &b.hpairs, &mut h));
+                let na = b.hvars.len();
+                for &(pi, pj, c, t) in &b.hmap {
+                    out[t] += c * h[pi * na + pj];
+                }
+            }
+            if !b.tmap.is_empty() {
+                let nin = b.inputs.len();
+                let bj = &e.bjac[bi];
+                for &(r, i, c, t) in &b.tmap {
+                    if let Kind::Integrand(k) = b.kinds[r] {
+                        out[t] += sigma * w[k] * c * bj[r * nin + i];
+                    }
+                }
+            }
+        }
+        // f = Σ_t c_t(d) I_t: the terms c_t' (∇I_t ∇dᵀ + ∇d ∇I_tᵀ) + c_t'' I_t ∇d ∇dᵀ
+        let grad_d = |v: usize| -> f64 {
+            (if v == self.x_last { 1.0 } else { 0.0 }) - (if v == self.x_first { 1.0 } else { 0.0 })
+        };
+        let kk: f64 = (0..INTEGRANDS).map(|t| ddw[t] * e.integrals[t]).sum();
+        let gsum = |v: usize| -> f64 {
+            (0..INTEGRANDS).filter(|&t| dw[t] != 0.0 && !e.dint[t].is_empty()).map(|t| dw[t] * e.dint[t][v]).sum()
+        };
+        for &(a, b, t) in &self.dmap {
+            let (ea, eb) = (grad_d(a), grad_d(b));
+            out[t] += sigma * (gsum(a) * eb + ea * gsum(b) + kk * ea * eb);
+        }
+        *self.eval_seconds.borrow_mut() += t0.elapsed().as_secs_f64();
     }
 
     /// The largest violation of the constraints and bounds at `x`, and the row
@@ -665,10 +792,123 @@ impl Transcription {
     }
 }
 
+/// The sparsity of the Hessian of the Lagrangian, computed once: per block,
+/// the input pairs with a nonzero second derivative (from the dense weighted
+/// Hessian at two random points with random weights, shared between blocks of
+/// equal structure), mapped to lower-triangle triplets; the duration ×
+/// integrand cross terms; and the terms of the division by the distance
+/// `x_last − x_first` (a dense row and column). Returns rows, columns and the
+/// distance map.
+fn hessian_pattern(
+    blocks: &mut [Block],
+    ad2: &mut Ad2,
+    rng: &mut rand_chacha::ChaCha8Rng,
+    x_first: usize,
+    x_last: usize,
+) -> (Vec<usize>, Vec<usize>, Vec<(usize, usize, usize)>) {
+    type Pattern = (Vec<usize>, Vec<(usize, usize)>, Vec<(usize, usize)>);
+    let mut by_key = std::collections::HashMap::<String, Pattern>::new();
+    let mut hrow = Vec::new();
+    let mut hcol = Vec::new();
+    let mut trip = std::collections::HashMap::<(usize, usize), usize>::new();
+    let mut entry = |a: usize, b: usize, hrow: &mut Vec<usize>, hcol: &mut Vec<usize>| -> usize {
+        let key = (a.max(b), a.min(b));
+        *trip.entry(key).or_insert_with(|| {
+            hrow.push(key.0);
+            hcol.push(key.1);
+            hrow.len() - 1
+        })
+    };
+    let mut h = Vec::new();
+    let mut dense_support = std::collections::BTreeSet::new();
+    for b in blocks.iter_mut() {
+        let Some(key) = b.structure_key() else { continue };
+        let nin = b.inputs.len();
+        let (vars, pairs, nzp) = by_key
+            .entry(key)
+            .or_insert_with(|| {
+                let all: Vec<usize> = (0..nin).collect();
+                let nc = nin.div_ceil(CHUNK);
+                let allp: Vec<(usize, usize)> = (0..nc).flat_map(|a| (a..nc).map(move |c| (a, c))).collect();
+                let mut nz = vec![false; nin * nin];
+                for _ in 0..2 {
+                    let z: Vec<f64> = (0..nin).map(|_| rng.gen_range(-0.6..0.6) + 0.1).collect();
+                    let w: Vec<f64> = b.kinds.iter().map(|_| rng.gen_range(0.5..1.5)).collect();
+                    with_f!(&b.f, g => ad2.hessian(g, &z, &w, &all, &allp, &mut h));
+                    for (k, x) in h.iter().enumerate() {
+                        if *x != 0.0 {
+                            nz[k] = true;
+                        }
+                    }
+                }
+                let vars: Vec<usize> = (0..nin).filter(|&i| (0..nin).any(|j| nz[i * nin + j])).collect();
+                let mut nzp = Vec::new();
+                let mut pairs = std::collections::BTreeSet::new();
+                for (pi, &i) in vars.iter().enumerate() {
+                    for (pj, &j) in vars.iter().enumerate().take(pi + 1) {
+                        if nz[i * nin + j] {
+                            nzp.push((pi, pj));
+                            pairs.insert((pj / CHUNK, pi / CHUNK));
+                        }
+                    }
+                }
+                (vars, pairs.into_iter().collect(), nzp)
+            })
+            .clone();
+        for &(pi, pj) in &nzp {
+            let (i, j) = (vars[pi], vars[pj]);
+            for &(v1, c1) in &b.inputs[i] {
+                for &(v2, c2) in &b.inputs[j] {
+                    let coef = if i == j {
+                        if v1 < v2 {
+                            continue;
+                        }
+                        c1 * c2
+                    } else if v1 == v2 {
+                        2.0 * c1 * c2
+                    } else {
+                        c1 * c2
+                    };
+                    let t = entry(v1, v2, &mut hrow, &mut hcol);
+                    b.hmap.push((pi, pj, coef, t));
+                }
+            }
+        }
+        b.hvars = vars;
+        b.hpairs = pairs;
+        for &(r, i) in &b.ijac {
+            for &(v, c) in &b.inputs[i] {
+                dense_support.insert(v);
+                for &(tv, wq) in &b.quad {
+                    let coef = if v == tv { 2.0 * c * wq } else { c * wq };
+                    let t = entry(v, tv, &mut hrow, &mut hcol);
+                    b.tmap.push((r, i, coef, t));
+                }
+            }
+        }
+        for &(tv, _) in &b.quad {
+            dense_support.insert(tv);
+        }
+    }
+    dense_support.insert(x_last);
+    dense_support.insert(x_first);
+    let mut dmap = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for &v in &dense_support {
+        for l in [x_last, x_first] {
+            let t = entry(v, l, &mut hrow, &mut hcol);
+            if seen.insert(t) {
+                dmap.push((v.max(l), v.min(l), t));
+            }
+        }
+    }
+    (hrow, hcol, dmap)
+}
+
 fn lin_block(label: String, inputs: Vec<Vec<(usize, f64)>>, rows: Vec<Vec<(usize, f64)>>, kind: Kind) -> Block {
     let n = inputs.len();
     let kinds = vec![kind; rows.len()];
-    Block { f: F::Lin(LinFn { n, rows }), label, inputs, kinds, rows: Vec::new(), quad: None, jmap: Vec::new() }
+    Block::new(label, F::Lin(LinFn { n, rows }), inputs, kinds, Vec::new())
 }
 
 fn point_output_name(f: &PointFn, k: usize) -> String {
