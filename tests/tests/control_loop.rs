@@ -168,7 +168,11 @@ fn transition_table_is_the_documented_one() {
     assert_eq!(Cause::LinkTimeout.fault(), strider_shared::msg::Fault::LinkTimeout);
     assert_eq!(Cause::Tilt.fault(), strider_shared::msg::Fault::Unstable);
     assert_eq!(Cause::Start.fault(), strider_shared::msg::Fault::None);
-    assert_eq!(ControlMode::Fault.wire(), Mode::Stopped);
+    assert_eq!(ControlMode::Fault.wire(), Mode::Fault);
+    // the wire's transition cause keeps what the fault code merges
+    assert_eq!(Cause::Tilt.wire(), TransitionCause::Tilt);
+    assert_eq!(Cause::Unstable.wire(), TransitionCause::Unstable);
+    assert_eq!(Cause::OutOfRange.wire(), TransitionCause::OutOfRange);
 }
 
 #[test]

@@ -37,10 +37,17 @@ pub struct DemoArgs {
     /// Also write the optimized NLP variables to this file (the shipped solution's format).
     #[arg(long)]
     pub write_solution: Option<PathBuf>,
+    /// Wall-time budget of each optimizer solve, s (the demo's stages after it
+    /// run on the last point if it does not converge within it).
+    #[arg(long, default_value_t = 60.0)]
+    pub max_seconds: f64,
 }
 
 /// Run `strider demo`.
 pub fn run(a: DemoArgs) -> anyhow::Result<i32> {
+    if !(a.max_seconds > 0.0 && a.max_seconds.is_finite()) {
+        anyhow::bail!("--max-seconds must be a positive number of seconds, not {}", a.max_seconds);
+    }
     let o = DemoOptions {
         out: a.out.clone(),
         backend: a.backend,
@@ -51,6 +58,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<i32> {
         },
         cycles: a.cycles,
         write_solution: a.write_solution,
+        max_optimize_seconds: a.max_seconds,
     };
     let t = std::time::Instant::now();
     let r = demo::run(&o, &mut |l| eprintln!("{l}"))?;

@@ -68,6 +68,8 @@ pub struct DemoOptions {
     pub cycles: u32,
     /// Write the optimized variables here (to refresh the shipped solution).
     pub write_solution: Option<PathBuf>,
+    /// Wall-time budget of each NLP solve (s); the problem's own limit if smaller.
+    pub max_optimize_seconds: f64,
 }
 
 /// The shipped solution file.
@@ -214,6 +216,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     let mut p = GaitProblem::from_toml(TROT_TOML, "examples/quadruped-trot.toml")?;
     p.solver.backend = o.backend.clone().unwrap_or_else(|| default_backend().to_string());
     p.solver.print_level = 0;
+    p.solver.max_seconds = p.solver.max_seconds.min(o.max_optimize_seconds);
     let from_shipped = match o.start {
         DemoStart::Guess => false,
         DemoStart::Shipped => true,
