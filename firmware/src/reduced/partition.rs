@@ -160,6 +160,26 @@ impl<T: Real, const L: usize> Partition<T, L> {
         q: &mut [T],
         v: &mut [T],
     ) -> Result<(), ReducedError> {
+        self.expand_state(model, data, stance, q1, v1, q, v)?;
+        forward_kinematics(model, data, q, Some(v), None)?;
+        compute_joint_jacobians(model, data);
+        Ok(())
+    }
+
+    /// [`Self::expand`] without its last kinematics pass (`data` then holds
+    /// the kinematics with the stance rates still zero): for callers that run
+    /// their own, as [`Self::reduced_dynamics`] does.
+    #[allow(clippy::too_many_arguments)]
+    fn expand_state<const NB: usize, const NV: usize>(
+        &self,
+        model: &Model<T, NB, NV>,
+        data: &mut Data<T, NB, NV>,
+        stance: &Stance<T, L>,
+        q1: &[T],
+        v1: &[T],
+        q: &mut [T],
+        v: &mut [T],
+    ) -> Result<(), ReducedError> {
         let (n1, m1) = self.reduced_sizes(model, stance);
         if q1.len() != n1 || v1.len() != m1 || q.len() != model.nq() || v.len() != model.nv() {
             return Err(ReducedError::WrongSize);
@@ -198,8 +218,6 @@ impl<T: Real, const L: usize> Partition<T, L> {
             let vl = solve3(&j2, -b).ok_or(ReducedError::SingularLeg(li))?;
             v[c..c + 3].copy_from_slice(&vl.to_array());
         }
-        forward_kinematics(model, data, q, Some(v), None)?;
-        compute_joint_jacobians(model, data);
         Ok(())
     }
 
@@ -226,7 +244,8 @@ impl<T: Real, const L: usize> Partition<T, L> {
         if qdd1.len() != m1 {
             return Err(ReducedError::WrongSize);
         }
-        self.expand(model, data, stance, q1, v1, q, v)?;
+        // constrained_dynamics redoes the kinematics with the full v.
+        self.expand_state(model, data, stance, q1, v1, q, v)?;
         let mut contacts: heapless::Vec<Contact, L> = heapless::Vec::new();
         for (leg, s) in self.legs.iter().zip(stance.iter()) {
             if s.is_some() {
