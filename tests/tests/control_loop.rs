@@ -3,7 +3,7 @@
 //! boundary, and the two torque laws on the standing quadruped.
 
 use heapless::Vec as HVec;
-use strider_firmware::control::mode::{Cause, ControlMode};
+use strider_firmware::control::mode::{CauseExt, ControlMode};
 use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_config, ControlConfig, Law, Measurement, QuadrupedController};
 use strider_firmware::link::Link;
 use strider_shared::envelope::{seal, unseal};
@@ -114,7 +114,7 @@ impl Rig {
     fn heartbeat(&mut self) {
         let _ = self.send(&HostMsg::Heartbeat { counter: 0 });
     }
-    fn last_cause(&self) -> Option<Cause> {
+    fn last_cause(&self) -> Option<TransitionCause> {
         self.ctl.transitions().last().map(|t| t.cause)
     }
 }
@@ -128,19 +128,19 @@ fn transition_table_is_the_documented_one() {
     use ControlMode::*;
     let modes = [Idle, Hold, Track, Damp, Fault];
     let causes = [
-        Cause::Start,
-        Cause::Hold,
-        Cause::Damp,
-        Cause::Stop,
-        Cause::LinkTimeout,
-        Cause::Tilt,
-        Cause::Unstable,
-        Cause::JointLimit,
-        Cause::NotFinite,
-        Cause::OutOfRange,
-        Cause::SensorLost,
-        Cause::Internal,
-        Cause::TableEnded,
+        TransitionCause::Start,
+        TransitionCause::Hold,
+        TransitionCause::Damp,
+        TransitionCause::Stop,
+        TransitionCause::LinkTimeout,
+        TransitionCause::Tilt,
+        TransitionCause::Unstable,
+        TransitionCause::JointLimit,
+        TransitionCause::NotFinite,
+        TransitionCause::OutOfRange,
+        TransitionCause::SensorLost,
+        TransitionCause::Internal,
+        TransitionCause::TableEnded,
     ];
     // rows: causes; columns: Idle, Hold, Track, Damp, Fault (None: no transition)
     let n = None;
@@ -165,14 +165,17 @@ fn transition_table_is_the_documented_one() {
         }
     }
     // safety causes carry a wire fault code, commands do not
-    assert_eq!(Cause::LinkTimeout.fault(), strider_shared::msg::Fault::LinkTimeout);
-    assert_eq!(Cause::Tilt.fault(), strider_shared::msg::Fault::Unstable);
-    assert_eq!(Cause::Start.fault(), strider_shared::msg::Fault::None);
+    assert_eq!(TransitionCause::LinkTimeout.fault(), strider_shared::msg::Fault::LinkTimeout);
+    assert_eq!(TransitionCause::Tilt.fault(), strider_shared::msg::Fault::Unstable);
+    assert_eq!(TransitionCause::Start.fault(), strider_shared::msg::Fault::None);
     assert_eq!(ControlMode::Fault.wire(), Mode::Fault);
-    // the wire's transition cause keeps what the fault code merges
-    assert_eq!(Cause::Tilt.wire(), TransitionCause::Tilt);
-    assert_eq!(Cause::Unstable.wire(), TransitionCause::Unstable);
-    assert_eq!(Cause::OutOfRange.wire(), TransitionCause::OutOfRange);
+    for m in modes {
+        assert_eq!(ControlMode::from_wire(m.wire()), Some(m));
+    }
+    // the cause keeps what the fault code merges
+    assert_ne!(TransitionCause::Tilt, TransitionCause::Unstable);
+    assert_eq!(TransitionCause::OutOfRange.fault(), TransitionCause::NotFinite.fault());
+    assert!(TransitionCause::SensorLost.is_fault() && !TransitionCause::TableEnded.is_fault());
 }
 
 #[test]
@@ -186,26 +189,26 @@ fn commands_walk_every_command_transition() {
     assert!(all_acked(&r.upload(1, &table(0.2, 20, true, 0.05))));
     let out = r.step();
     assert!(out.activated.is_some(), "not tracking: any step is a boundary");
-    let expect = |r: &mut Rig, msg: HostMsg, mode: ControlMode, cause: Cause| {
+    let expect = |r: &mut Rig, msg: HostMsg, mode: ControlMode, cause: TransitionCause| {
         assert!(all_acked(&r.send(&msg)));
         let out = r.step();
         assert_eq!(out.mode, mode, "{msg:?}");
         assert_eq!(out.transitions.last().map(|t| t.cause), Some(cause), "{msg:?}");
         out
     };
-    expect(&mut r, HostMsg::Hold, ControlMode::Hold, Cause::Hold);
-    expect(&mut r, HostMsg::Start, ControlMode::Track, Cause::Start);
-    let out = expect(&mut r, HostMsg::Hold, ControlMode::Hold, Cause::Hold);
+    expect(&mut r, HostMsg::Hold, ControlMode::Hold, TransitionCause::Hold);
+    expect(&mut r, HostMsg::Start, ControlMode::Track, TransitionCause::Start);
+    let out = expect(&mut r, HostMsg::Hold, ControlMode::Hold, TransitionCause::Hold);
     assert!(out.tau.iter().all(|t| t.is_finite()) && out.tau.iter().any(|t| *t != 0.0), "hold carries the weight");
-    expect(&mut r, HostMsg::Damp, ControlMode::Damp, Cause::Damp);
-    expect(&mut r, HostMsg::Stop, ControlMode::Idle, Cause::Stop);
-    expect(&mut r, HostMsg::Damp, ControlMode::Damp, Cause::Damp);
-    expect(&mut r, HostMsg::Start, ControlMode::Track, Cause::Start);
-    expect(&mut r, HostMsg::Stop, ControlMode::Idle, Cause::Stop);
-    expect(&mut r, HostMsg::Start, ControlMode::Track, Cause::Start);
-    expect(&mut r, HostMsg::Damp, ControlMode::Damp, Cause::Damp);
-    expect(&mut r, HostMsg::Hold, ControlMode::Hold, Cause::Hold);
-    expect(&mut r, HostMsg::Stop, ControlMode::Idle, Cause::Stop);
+    expect(&mut r, HostMsg::Damp, ControlMode::Damp, TransitionCause::Damp);
+    expect(&mut r, HostMsg::Stop, ControlMode::Idle, TransitionCause::Stop);
+    expect(&mut r, HostMsg::Damp, ControlMode::Damp, TransitionCause::Damp);
+    expect(&mut r, HostMsg::Start, ControlMode::Track, TransitionCause::Start);
+    expect(&mut r, HostMsg::Stop, ControlMode::Idle, TransitionCause::Stop);
+    expect(&mut r, HostMsg::Start, ControlMode::Track, TransitionCause::Start);
+    expect(&mut r, HostMsg::Damp, ControlMode::Damp, TransitionCause::Damp);
+    expect(&mut r, HostMsg::Hold, ControlMode::Hold, TransitionCause::Hold);
+    expect(&mut r, HostMsg::Stop, ControlMode::Idle, TransitionCause::Stop);
     // not allowed: Stop in Idle is counted, no transition
     let before = r.ctl.stats().refused_commands;
     assert!(all_acked(&r.send(&HostMsg::Stop)));
@@ -289,7 +292,7 @@ fn watchdog_ends_in_damping_within_50_ms() {
     }
     let at = damped_at.expect("damping after the link went quiet");
     assert!(at - cut <= 50_000 + 1_000, "damping {} us after the cut", at - cut);
-    assert_eq!(r.last_cause(), Some(Cause::LinkTimeout));
+    assert_eq!(r.last_cause(), Some(TransitionCause::LinkTimeout));
     // damping torques oppose the motion
     let mut m = Measurement::at_rest(r.t_us, standing_q());
     m.v[7] = 1.0;
@@ -312,7 +315,7 @@ fn nan_and_out_of_range_measurements_end_in_damping_then_fault() {
         let out = r.step_with(m);
         assert_eq!(out.mode, ControlMode::Damp, "{what}");
         assert!(out.tau.iter().all(|t| t.is_finite()), "{what}: {:?}", out.tau);
-        let want = if what.contains("NaN") || what.contains("inf") { Cause::NotFinite } else { Cause::OutOfRange };
+        let want = if what.contains("NaN") || what.contains("inf") { TransitionCause::NotFinite } else { TransitionCause::OutOfRange };
         assert_eq!(r.last_cause(), Some(want), "{what}");
         // bad for sensor_fault_steps in damping: the fault mode, no torque
         let mut last = out;
@@ -322,7 +325,7 @@ fn nan_and_out_of_range_measurements_end_in_damping_then_fault() {
             last = r.step_with(m);
         }
         assert_eq!(last.mode, ControlMode::Fault, "{what}");
-        assert_eq!(r.last_cause(), Some(Cause::SensorLost));
+        assert_eq!(r.last_cause(), Some(TransitionCause::SensorLost));
         assert_eq!(last.tau, [0.0; 12]);
         // Fault: Start and Hold are refused; Damp is allowed, then Stop resets
         r.send(&HostMsg::Hold);
@@ -358,13 +361,13 @@ fn fall_detector_tilt_joint_limit_and_s_h() {
         let want = if k + 1 < n { ControlMode::Track } else { ControlMode::Damp };
         assert_eq!(out.mode, want, "step {k}");
     }
-    assert_eq!(r.last_cause(), Some(Cause::Tilt));
+    assert_eq!(r.last_cause(), Some(TransitionCause::Tilt));
     // a joint beyond its limit: at once
     let mut r = tracking_rig();
     let mut q = standing_q();
     q[8] = 3.0; // FL knee limit is 27°
     assert_eq!(r.step_with(Measurement::at_rest(r.t_us, q)).mode, ControlMode::Damp);
-    assert_eq!(r.last_cause(), Some(Cause::JointLimit));
+    assert_eq!(r.last_cause(), Some(TransitionCause::JointLimit));
     // S_H: the CoM far outside the support of four feet (torso moved 0.2 m
     // sideways, the legs still vertical) tips over an edge
     let mut r = tracking_rig();
@@ -378,7 +381,7 @@ fn fall_detector_tilt_joint_limit_and_s_h() {
     }
     let last = last.unwrap();
     assert_eq!(last.mode, ControlMode::Damp, "S_H = {:?}", last.s_h);
-    assert_eq!(r.last_cause(), Some(Cause::Unstable));
+    assert_eq!(r.last_cause(), Some(TransitionCause::Unstable));
     // in Hold too
     let mut r = Rig::new(Law::PdFeedForward);
     r.send(&HostMsg::Hold);
@@ -444,7 +447,7 @@ fn non_repeating_table_ends_in_hold_at_its_last_posture() {
         let out = r.step();
         if out.mode == ControlMode::Hold {
             ended = true;
-            assert_eq!(r.last_cause(), Some(Cause::TableEnded));
+            assert_eq!(r.last_cause(), Some(TransitionCause::TableEnded));
             break;
         }
     }
@@ -572,7 +575,7 @@ fn internal_fault_through_an_own_link_port() {
     // Start's step is the first of the cycle: the 50th wraps (k = 48), the
     // table switches at the next step
     assert_eq!(faulted, Some(49), "at the first boundary");
-    assert_eq!(ctl.transitions().last().map(|t| t.cause), Some(Cause::Internal));
+    assert_eq!(ctl.transitions().last().map(|t| t.cause), Some(TransitionCause::Internal));
     assert!(p.telemetry.iter().any(|t| t.fault == strider_shared::msg::Fault::Internal));
     // Start is refused with an unusable table, Damp is allowed
     p.commands.push_back(Command::Damp);

@@ -70,6 +70,8 @@ fn compare(sil: &EmulateReport, pil: &EmulateReport) {
     assert_eq!(sil.frames_received_from_firmware, pil.frames_received_from_firmware, "the firmware's frames");
     let modes = |r: &EmulateReport| r.transitions.iter().map(|t| (t.t_s, t.from.clone(), t.to.clone(), t.cause.clone())).collect::<Vec<_>>();
     assert_eq!(modes(sil), modes(pil));
+    // the board's telemetry showed every transition (none fell in a counter gap)
+    assert_eq!((sil.missed_transitions, pil.missed_transitions), (0, 0));
 }
 
 /// The trot for five cycles (2.5 s of control time) with computed torque,

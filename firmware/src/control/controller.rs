@@ -6,7 +6,7 @@ use super::contact_forces::{ContactForces, FootPoint};
 use super::interpolate::Interpolator;
 use super::limits::clamp_torques;
 use super::measurement::Measurement;
-use super::mode::{Cause, ControlMode, Transition};
+use super::mode::{CauseExt, ControlMode, Transition};
 use super::monitor::{check_measurement, FallDetector};
 use super::pd::{damping, pd_feed_forward};
 use super::phase::{Advance, GaitClock};
@@ -20,7 +20,7 @@ use crate::model::{Data, Joint, Model, ModelError};
 use crate::spatial::Vec3;
 use heapless::{Deque, Vec};
 use strider_shared::gait::GaitTable;
-use strider_shared::msg::{Fault, TableId};
+use strider_shared::msg::{Fault, TableId, TransitionCause};
 use strider_shared::{MAX_FEET, MAX_JOINTS};
 
 /// Transitions the controller keeps (oldest dropped first).
@@ -255,7 +255,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
     }
 
     /// Makes the transition `cause` leads to from the current mode, if any.
-    fn transition(&mut self, cause: Cause, m: &Measurement<NV>, posture: Option<&[f32; MAX_JOINTS]>) -> bool {
+    fn transition(&mut self, cause: TransitionCause, m: &Measurement<NV>, posture: Option<&[f32; MAX_JOINTS]>) -> bool {
         let Some(to) = self.mode.next(cause) else {
             return false;
         };
@@ -321,14 +321,14 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         match check_measurement(&self.model, &self.config, m) {
             Err(c) => {
                 self.bad_steps = self.bad_steps.saturating_add(1);
-                let cause = if self.mode == ControlMode::Damp && self.bad_steps >= self.config.sensor_fault_steps { Cause::SensorLost } else { c };
+                let cause = if self.mode == ControlMode::Damp && self.bad_steps >= self.config.sensor_fault_steps { TransitionCause::SensorLost } else { c };
                 safety = self.transition(cause, m, None);
             }
             Ok(()) => self.bad_steps = 0,
         }
         let expired = link.must_damp(m.t_us);
         if !safety && expired {
-            safety = self.transition(Cause::LinkTimeout, m, None);
+            safety = self.transition(TransitionCause::LinkTimeout, m, None);
         }
         let measurement_ok = self.bad_steps == 0;
 
@@ -344,14 +344,14 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                     }
                     continue;
                 }
-                Command::Start => Cause::Start,
-                Command::Hold => Cause::Hold,
-                Command::Damp => Cause::Damp,
-                Command::Stop => Cause::Stop,
+                Command::Start => TransitionCause::Start,
+                Command::Hold => TransitionCause::Hold,
+                Command::Damp => TransitionCause::Damp,
+                Command::Stop => TransitionCause::Stop,
             };
             let allowed = match cause {
-                Cause::Start => !safety && !expired && measurement_ok && self.usable(link.active_table()),
-                Cause::Hold => !safety && !expired && measurement_ok,
+                TransitionCause::Start => !safety && !expired && measurement_ok && self.usable(link.active_table()),
+                TransitionCause::Hold => !safety && !expired && measurement_ok,
                 _ => true,
             };
             if !(allowed && self.transition(cause, m, None)) {
@@ -379,7 +379,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 Advance::Ended => {
                     self.at_boundary = true;
                     let end = self.out.reference.q;
-                    let _ = self.transition(Cause::TableEnded, m, Some(&end));
+                    let _ = self.transition(TransitionCause::TableEnded, m, Some(&end));
                 }
             }
         }
@@ -412,7 +412,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
 
     /// The torques of the current mode into `self.out`. `Err`: a fall or an
     /// internal fault that must change the mode.
-    fn run_mode<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), Cause> {
+    fn run_mode<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), TransitionCause> {
         let n = self.nj;
         self.out.tau = [0.0; MAX_JOINTS];
         self.out.tracking_error = [0.0; MAX_JOINTS];
@@ -468,15 +468,15 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         }
     }
 
-    fn track<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), Cause> {
+    fn track<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), TransitionCause> {
         let n = self.nj;
         let mut r = if self.mode == ControlMode::Hold {
             Reference::hold(&self.hold_q, n, &self.config.kp, &self.config.kd, self.hold_contacts)
         } else {
             let mut r = Reference::new();
-            let table = link.active_table().filter(|t| self.usable(Some(t))).ok_or(Cause::Internal)?;
+            let table = link.active_table().filter(|t| self.usable(Some(t))).ok_or(TransitionCause::Internal)?;
             if !self.interp.sample(table, self.clock.phase(), &self.config.kp, &self.config.kd, &mut r) || r.n != n {
-                return Err(Cause::Internal);
+                return Err(TransitionCause::Internal);
             }
             self.blend_reference(&mut r);
             r
@@ -490,19 +490,19 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 pd_feed_forward(&r, m.joint_q(), m.joint_v(), &mut tau);
                 let nv = self.model.nv();
                 forward_kinematics(&self.model, &mut self.data, m.q.get(..nv).unwrap_or(&[]), Some(m.v.get(..nv).unwrap_or(&[])), None)
-                    .map_err(|_| Cause::Internal)?;
+                    .map_err(|_| TransitionCause::Internal)?;
                 None
             }
             Law::ComputedTorque => Some(
                 computed_torque(&self.model, &mut self.data, &self.config, &r, &m.q, &m.v, self.foot_frames.get(..self.nfeet).unwrap_or(&[]), &mut tau)
-                    .map_err(|_| Cause::Internal)?,
+                    .map_err(|_| TransitionCause::Internal)?,
             ),
         };
         let mut feet = [FootPoint { foot: 0, body: 0, point: Vec3::zeros() }; MAX_FEET];
         let k = contact_points(&self.model, &self.data, self.foot_frames.get(..self.nfeet).unwrap_or(&[]), r.contacts, &mut feet)
-            .map_err(|_| Cause::Internal)?;
+            .map_err(|_| TransitionCause::Internal)?;
         let rep = stability(&self.model, &mut self.data, feet.get(..k).unwrap_or(&[]), forces.as_ref(), self.config.v_tip_max, self.config.ground_z)
-            .map_err(|_| Cause::Internal)?;
+            .map_err(|_| TransitionCause::Internal)?;
         self.out.s_h = rep.s_h;
         self.out.zmp = rep.zmp;
         self.out.com = rep.com;
@@ -518,7 +518,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         }
         let clamped = clamp_torques(&mut tau, n, m.joint_v(), &self.config.actuators, &self.effort, &r.tau_max);
         if !tau.iter().take(n).all(|t| t.is_finite()) {
-            return Err(Cause::Internal);
+            return Err(TransitionCause::Internal);
         }
         self.out.tau = tau;
         self.out.clamped = clamped;

@@ -44,9 +44,11 @@
 //! # Modes
 //!
 //! Idle, Hold, Track, Damp, Fault; the transition table is in [`mode`]. Every
-//! transition is logged with its step, time and [`Cause`]
+//! transition is logged with its step, time and cause
 //! ([`Controller::transitions`], [`StepOutput::transitions`]) and goes out in
-//! telemetry as the wire's mode and fault code.
+//! telemetry as the wire's mode, fault code and `last_transition`. The cause
+//! is the wire's own [`TransitionCause`](strider_shared::msg::TransitionCause);
+//! [`CauseExt`] gives its fault code.
 
 pub mod base;
 pub mod computed_torque;
@@ -71,7 +73,7 @@ pub mod telemetry;
 pub use config::{ControlConfig, Law};
 pub use controller::{ControlError, ControlStats, Controller, StepOutput};
 pub use measurement::Measurement;
-pub use mode::{Cause, ControlMode, Transition};
+pub use mode::{CauseExt, ControlMode, Transition};
 pub use port::LinkPort;
 pub use reference::Reference;
 

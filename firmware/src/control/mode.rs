@@ -47,74 +47,32 @@ pub enum ControlMode {
     Fault,
 }
 
-/// Why a transition happened.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Cause {
-    /// The host's `Start`.
-    Start,
-    /// The host's `Hold`.
-    Hold,
-    /// The host's `Damp`.
-    Damp,
-    /// The host's `Stop`.
-    Stop,
-    /// The link's heartbeat watchdog expired.
-    LinkTimeout,
-    /// The torso tilted beyond `tilt_max`.
-    Tilt,
-    /// S_H stayed below `s_h_min`.
-    Unstable,
-    /// A measured joint position beyond its limit.
-    JointLimit,
-    /// A measured value is NaN or infinite.
-    NotFinite,
-    /// A measured value is finite but impossible (overspeed, Bryant angles
-    /// beyond ±π, a base far away).
-    OutOfRange,
-    /// Measurements stayed bad in damping.
-    SensorLost,
-    /// The dynamics failed or produced non-finite torques from finite inputs.
-    Internal,
-    /// A non-repeating table reached its end.
-    TableEnded,
+/// The cause of a transition is the wire's [`TransitionCause`] itself (one
+/// type on both sides of the link); what the controller derives from it is
+/// here.
+pub trait CauseExt {
+    /// The wire's fault code for this cause (`Fault::None` for commands).
+    fn fault(&self) -> Fault;
+    /// Whether the cause is a safety event (not a host command).
+    fn is_fault(&self) -> bool;
 }
 
-impl Cause {
-    /// The wire's fault code for this cause (`Fault::None` for commands).
-    pub fn fault(self) -> Fault {
+impl CauseExt for TransitionCause {
+    fn fault(&self) -> Fault {
+        use TransitionCause as C;
         match self {
-            Cause::Start | Cause::Hold | Cause::Damp | Cause::Stop | Cause::TableEnded => Fault::None,
-            Cause::LinkTimeout => Fault::LinkTimeout,
+            C::Start | C::Hold | C::Damp | C::Stop | C::TableEnded => Fault::None,
+            C::LinkTimeout => Fault::LinkTimeout,
             // the wire has no tilt code: a fall is "unstable"
-            Cause::Tilt | Cause::Unstable => Fault::Unstable,
-            Cause::JointLimit => Fault::JointLimit,
+            C::Tilt | C::Unstable => Fault::Unstable,
+            C::JointLimit => Fault::JointLimit,
             // the wire has no out-of-range code: a measurement that cannot be used
-            Cause::NotFinite | Cause::OutOfRange | Cause::SensorLost => Fault::NotFinite,
-            Cause::Internal => Fault::Internal,
+            C::NotFinite | C::OutOfRange | C::SensorLost => Fault::NotFinite,
+            C::Internal => Fault::Internal,
         }
     }
 
-    /// The wire's cause (telemetry's `last_transition`): one to one.
-    pub fn wire(self) -> TransitionCause {
-        match self {
-            Cause::Start => TransitionCause::Start,
-            Cause::Hold => TransitionCause::Hold,
-            Cause::Damp => TransitionCause::Damp,
-            Cause::Stop => TransitionCause::Stop,
-            Cause::LinkTimeout => TransitionCause::LinkTimeout,
-            Cause::Tilt => TransitionCause::Tilt,
-            Cause::Unstable => TransitionCause::Unstable,
-            Cause::JointLimit => TransitionCause::JointLimit,
-            Cause::NotFinite => TransitionCause::NotFinite,
-            Cause::OutOfRange => TransitionCause::OutOfRange,
-            Cause::SensorLost => TransitionCause::SensorLost,
-            Cause::Internal => TransitionCause::Internal,
-            Cause::TableEnded => TransitionCause::TableEnded,
-        }
-    }
-
-    /// Whether the cause is a safety event (not a host command).
-    pub fn is_fault(self) -> bool {
+    fn is_fault(&self) -> bool {
         self.fault() != Fault::None
     }
 }
@@ -131,20 +89,34 @@ impl ControlMode {
         }
     }
 
+    /// The mode the wire's `mode` stands for; `None` for `Stopped`, which this
+    /// controller never reports (it stops to Idle).
+    pub fn from_wire(mode: Mode) -> Option<ControlMode> {
+        match mode {
+            Mode::Idle => Some(ControlMode::Idle),
+            Mode::Holding => Some(ControlMode::Hold),
+            Mode::Running => Some(ControlMode::Track),
+            Mode::Damping => Some(ControlMode::Damp),
+            Mode::Fault => Some(ControlMode::Fault),
+            Mode::Stopped => None,
+        }
+    }
+
     /// The transition table (module documentation): the mode `cause` leads to
     /// from `self`, or `None` for no transition.
-    pub fn next(self, cause: Cause) -> Option<ControlMode> {
+    pub fn next(self, cause: TransitionCause) -> Option<ControlMode> {
         use ControlMode::{Damp as D, Fault as F, Hold as H, Idle as I, Track as T};
+        use TransitionCause as C;
         let to = match (cause, self) {
-            (Cause::Start, I | H | D) => T,
-            (Cause::Hold, I | T | D) => H,
-            (Cause::Damp, I | H | T | F) => D,
-            (Cause::Stop, H | T | D | F) => I,
-            (Cause::LinkTimeout | Cause::Tilt | Cause::Unstable | Cause::JointLimit, H | T) => D,
-            (Cause::NotFinite | Cause::OutOfRange, I | H | T) => D,
-            (Cause::SensorLost, D) => F,
-            (Cause::Internal, I | H | T | D) => F,
-            (Cause::TableEnded, T) => H,
+            (C::Start, I | H | D) => T,
+            (C::Hold, I | T | D) => H,
+            (C::Damp, I | H | T | F) => D,
+            (C::Stop, H | T | D | F) => I,
+            (C::LinkTimeout | C::Tilt | C::Unstable | C::JointLimit, H | T) => D,
+            (C::NotFinite | C::OutOfRange, I | H | T) => D,
+            (C::SensorLost, D) => F,
+            (C::Internal, I | H | T | D) => F,
+            (C::TableEnded, T) => H,
             _ => return None,
         };
         Some(to)
@@ -158,7 +130,7 @@ impl Transition {
             t_us: (self.t_us & 0xFFFF_FFFF) as u32,
             from: self.from.wire(),
             to: self.to.wire(),
-            cause: self.cause.wire(),
+            cause: self.cause,
         }
     }
 }
@@ -175,5 +147,5 @@ pub struct Transition {
     /// Mode after.
     pub to: ControlMode,
     /// Why.
-    pub cause: Cause,
+    pub cause: TransitionCause,
 }

@@ -7,25 +7,25 @@
 
 use super::config::ControlConfig;
 use super::measurement::Measurement;
-use super::mode::Cause;
 use crate::model::Model;
+use strider_shared::msg::TransitionCause;
 
 /// Largest |base position| (m) and |base speed| (m/s, rad/s) a measurement
 /// may have before it is "out of range".
 const BASE_RANGE: f32 = 1.0e3;
 const BASE_SPEED: f32 = 1.0e2;
 
-/// Checks a measurement: every value finite (`Cause::NotFinite`), Bryant
+/// Checks a measurement: every value finite (`TransitionCause::NotFinite`), Bryant
 /// roll and pitch within ±π, the base within [`BASE_RANGE`], base rates within
 /// [`BASE_SPEED`], joint speeds within `overspeed_factor` times their limits
-/// (`Cause::OutOfRange`).
+/// (`TransitionCause::OutOfRange`).
 pub fn check_measurement<const NB: usize, const NV: usize>(
     model: &Model<f32, NB, NV>,
     config: &ControlConfig,
     m: &Measurement<NV>,
-) -> Result<(), Cause> {
+) -> Result<(), TransitionCause> {
     if !m.q.iter().chain(m.v.iter()).all(|x| x.is_finite()) {
-        return Err(Cause::NotFinite);
+        return Err(TransitionCause::NotFinite);
     }
     let pi = core::f32::consts::PI;
     let base_q_ok = m.q.iter().take(6).enumerate().all(|(k, x)| if k < 3 { x.abs() <= BASE_RANGE } else { x.abs() <= 4.0 * pi });
@@ -40,7 +40,7 @@ pub fn check_measurement<const NB: usize, const NV: usize>(
     if base_q_ok && tilt_ok && base_v_ok && joints_ok {
         Ok(())
     } else {
-        Err(Cause::OutOfRange)
+        Err(TransitionCause::OutOfRange)
     }
 }
 
@@ -73,7 +73,7 @@ impl FallDetector {
         m: &Measurement<NV>,
         s_h: Option<f32>,
         legs: u32,
-    ) -> Option<Cause> {
+    ) -> Option<TransitionCause> {
         let margin = config.joint_limit_margin;
         let beyond = model.bodies.iter().skip(1).any(|b| {
             let n = b.nq();
@@ -81,7 +81,7 @@ impl FallDetector {
             qs.iter().zip(b.lower.iter().zip(b.upper.iter())).any(|(q, (lo, up))| *q < *lo - margin || *q > *up + margin)
         });
         if beyond {
-            return Some(Cause::JointLimit);
+            return Some(TransitionCause::JointLimit);
         }
         let (roll, pitch) = (m.q.get(3).copied().unwrap_or(0.0), m.q.get(4).copied().unwrap_or(0.0));
         let tilted = tilt(roll, pitch) > config.tilt_max;
@@ -90,9 +90,9 @@ impl FallDetector {
         self.s_h_steps = if unstable { self.s_h_steps.saturating_add(1) } else { 0 };
         let n = config.fall_steps.max(1);
         if self.tilt_steps >= n {
-            Some(Cause::Tilt)
+            Some(TransitionCause::Tilt)
         } else if self.s_h_steps >= n {
-            Some(Cause::Unstable)
+            Some(TransitionCause::Unstable)
         } else {
             None
         }

@@ -148,4 +148,7 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     for t in &r.transitions {
         println!("    {:8.3} s  {} -> {}  ({})", t.t_s, t.from, t.to, t.cause);
     }
+    if r.missed_transitions > 0 {
+        println!("    and {} more the telemetry did not show (its transition counter skipped them)", r.missed_transitions);
+    }
 }

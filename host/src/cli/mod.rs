@@ -3,6 +3,7 @@
 pub mod dynamics;
 pub mod optimize;
 pub mod sweep;
+pub mod solver_args;
 pub mod link;
 pub mod upload;
 pub mod simulate;

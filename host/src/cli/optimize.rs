@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
+use super::solver_args::SolverOverrides;
 use crate::optimize::{self, GaitProblem, Start};
 
 /// Arguments of `strider optimize`.
@@ -23,16 +24,9 @@ pub struct OptimizeArgs {
     /// Override the problem's grid size (intervals of the final grid).
     #[arg(long)]
     pub intervals: Option<usize>,
-    /// Override the problem's NLP backend (`ripopt`, or `ipopt` in a build with `--features ipopt`).
-    #[arg(long)]
-    pub backend: Option<String>,
-    /// Override the problem's Hessian: `exact` (the exact Hessian of the Lagrangian) or `lbfgs`.
-    #[arg(long)]
-    pub hessian: Option<String>,
-    /// A backend option `NAME=VALUE` (repeatable; IPOPT's option names, e.g.
-    /// `print_timing_statistics=yes`, `linear_solver=ma27`).
-    #[arg(long = "option", value_name = "NAME=VALUE")]
-    pub options: Vec<String>,
+    /// `--backend`, `--hessian`, `--option`.
+    #[command(flatten)]
+    pub solver: SolverOverrides,
     /// Robustness study: solve from the heuristic guess, then from `N` random
     /// perturbations of it, and count the solves that reach the same optimum
     /// (converged, objective within 1 %). Writes `perturb.json` in `--out`.
@@ -45,27 +39,6 @@ pub struct OptimizeArgs {
     /// of (|value| + 0.05), uniformly at random, clipped to its bounds.
     #[arg(long, default_value_t = 0.1)]
     pub perturb_size: f64,
-}
-
-/// Apply the command line's solver overrides to `p`.
-pub fn apply_solver_overrides(
-    p: &mut GaitProblem,
-    backend: &Option<String>,
-    hessian: &Option<String>,
-    options: &[String],
-) -> anyhow::Result<()> {
-    if let Some(b) = backend {
-        p.solver.backend = b.clone();
-    }
-    if let Some(h) = hessian {
-        anyhow::ensure!(matches!(h.as_str(), "exact" | "lbfgs"), "--hessian: `exact` or `lbfgs`, not `{h}`");
-        p.solver.hessian = h.clone();
-    }
-    for o in options {
-        let (k, v) = o.split_once('=').with_context(|| format!("--option `{o}`: expected NAME=VALUE"))?;
-        p.solver.options.insert(k.trim().to_string(), v.trim().to_string());
-    }
-    Ok(())
 }
 
 /// Write the outputs of a solution into `dir`.
@@ -91,7 +64,7 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         p.grid.intervals = n;
         p.grid.refine_from.retain(|&m| m < n);
     }
-    apply_solver_overrides(&mut p, &a.backend, &a.hessian, &a.options)?;
+    a.solver.apply(&mut p.solver)?;
     if !a.quiet {
         p.solver.print_level = p.solver.print_level.max(5);
     }

@@ -11,6 +11,7 @@
 //! `support_polygon` (polygons with the GCoM, ZMP and FRI traces), `zmp`
 //! (ZMP, FRI and GCoM over time) and `s_h`, each as `.svg` and `.png`.
 
+use crate::optimize::output::font_ready;
 use crate::robots::{self, FloatingBase, RobotModel};
 use crate::sim::indices::{indices, Indices};
 use crate::sim::{Flat, Integrator, PdHold, SimConfig, Simulator, Trajectory, ZeroTorque};
@@ -372,28 +373,6 @@ fn write_outputs(
     });
     std::fs::write(a.out.join("simulation.json"), serde_json::to_string(&json)?)?;
     Ok(())
-}
-
-/// Whether a font could be registered for the plots' text.
-fn font_ready() -> bool {
-    use std::sync::OnceLock;
-    static READY: OnceLock<bool> = OnceLock::new();
-    *READY.get_or_init(|| {
-        let candidates = [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-        ];
-        for c in candidates {
-            if let Ok(bytes) = std::fs::read(c) {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
-                    return true;
-                }
-            }
-        }
-        false
-    })
 }
 
 type Series = (String, Vec<(f64, f64)>);

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
+use super::solver_args::SolverOverrides;
 use crate::optimize::{self, GaitProblem, Start};
 
 /// Arguments of `strider sweep`.
@@ -24,15 +25,9 @@ pub struct SweepArgs {
     /// Parallel chains (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Override the problem's NLP backend.
-    #[arg(long)]
-    pub backend: Option<String>,
-    /// Override the problem's Hessian: `exact` or `lbfgs`.
-    #[arg(long)]
-    pub hessian: Option<String>,
-    /// A backend option `NAME=VALUE` (repeatable).
-    #[arg(long = "option", value_name = "NAME=VALUE")]
-    pub options: Vec<String>,
+    /// `--backend`, `--hessian`, `--option`.
+    #[command(flatten)]
+    pub solver: SolverOverrides,
     /// Override the problem's grid size (intervals of the final grid).
     #[arg(long)]
     pub intervals: Option<usize>,
@@ -162,7 +157,7 @@ pub fn sweep(base: &GaitProblem, speeds: &[f64], jobs: usize, dir: Option<&std::
 /// Run `strider sweep`.
 pub fn run(a: SweepArgs) -> anyhow::Result<i32> {
     let mut base = GaitProblem::load(&a.problem)?;
-    super::optimize::apply_solver_overrides(&mut base, &a.backend, &a.hessian, &a.options)?;
+    a.solver.apply(&mut base.solver)?;
     if let Some(n) = a.intervals {
         base.grid.intervals = n;
         base.grid.refine_from.retain(|&m| m < n);

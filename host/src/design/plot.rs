@@ -10,6 +10,7 @@ use plotters::prelude::*;
 
 use super::study::Study;
 use super::work_point::rpm;
+use crate::optimize::output::font_ready;
 
 /// One chart's content: lines `(label, points)` and point clouds `(label, points)`.
 struct Chart {
@@ -27,7 +28,7 @@ struct Chart {
 /// `joint-load.svg`/`.png` (|u| against |θ̇| at the joints). Returns the
 /// files written; none when the machine has no font for the labels.
 pub fn plot(study: &Study, dir: &Path) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
-    if !register_font() {
+    if !font_ready() {
         return Ok(Vec::new());
     }
     let mut charts: Vec<(String, Chart)> = Vec::new();
@@ -181,21 +182,4 @@ where
     c.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).position(SeriesLabelPosition::UpperRight).draw()?;
     root.present()?;
     Ok(())
-}
-
-/// Make a TrueType font on this machine the plots' "sans-serif" (plotters'
-/// `ab_glyph` backend brings none); false when none is found.
-fn register_font() -> bool {
-    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *DONE.get_or_init(|| {
-        const FONTS: [&str; 3] = [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-        ];
-        FONTS.iter().filter_map(|p| std::fs::read(p).ok()).any(|b| {
-            let b: &'static [u8] = Box::leak(b.into_boxed_slice());
-            plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, b).is_ok()
-        })
-    })
 }

@@ -178,6 +178,12 @@ pub struct EmulateReport {
     pub frames_received_from_firmware: u64,
     /// Mode transitions, in order.
     pub transitions: Vec<TransitionRecord>,
+    /// Transitions the firmware made that are not in `transitions` because
+    /// the host could not see them: processor in the loop reads them from
+    /// telemetry, which gives the latest one and a counter, so a step with two
+    /// transitions (or records that did not arrive) shows as a gap in the
+    /// counter, counted here. Always 0 in software in the loop.
+    pub missed_transitions: u32,
     /// Gait cycles completed by the firmware's clock.
     pub cycles_completed: u32,
     /// Control steps run in Track.
@@ -263,6 +269,8 @@ pub struct StepRecord {
     pub mode: ControlMode,
     /// Transitions of the step (`t_s` is filled in by the [`Device`]).
     pub transitions: Vec<TransitionRecord>,
+    /// Transitions the firmware made that `transitions` does not show.
+    pub missed_transitions: u32,
     /// `q_ref − q` per joint, rad (zero outside Hold and Track).
     pub tracking_error: [f32; NJ],
     /// S_H, kg·m²/s, when computed.
@@ -338,6 +346,7 @@ impl Firmware for Sil {
                 .iter()
                 .map(|tr| TransitionRecord { t_s: 0.0, from: format!("{:?}", tr.from), to: format!("{:?}", tr.to), cause: format!("{:?}", tr.cause) })
                 .collect(),
+            missed_transitions: 0,
             tracking_error: std::array::from_fn(|j| out.tracking_error.get(j).copied().unwrap_or(0.0)),
             s_h: out.s_h,
             cycles: out.cycles,
@@ -383,6 +392,8 @@ pub struct Log {
     pub min_s_h: Option<f64>,
     /// Every transition.
     pub transitions: Vec<TransitionRecord>,
+    /// Transitions the firmware made that the host did not see.
+    pub missed_transitions: u32,
     /// Time of each transition into Damp, with its cause.
     pub damp_at: Vec<(f64, String)>,
     /// Start time.
@@ -514,6 +525,7 @@ impl<F: Firmware> Device<F> {
         }
         self.log.last_phase = out.trace.map_or(0.0, |t| t.1 as f64);
         self.log.last_cycles = out.cycles;
+        self.log.missed_transitions = self.log.missed_transitions.saturating_add(out.missed_transitions);
         for tr in out.transitions.iter() {
             self.log.transitions.push(TransitionRecord { t_s, ..tr.clone() });
             if tr.to == "Damp" {
@@ -739,6 +751,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             frames_retransmitted,
             frames_received_from_firmware: l.frames_out,
             transitions: l.transitions.clone(),
+            missed_transitions: l.missed_transitions,
             cycles_completed: l.cycles,
             track_steps: l.track_steps,
             start_s: l.start_s,

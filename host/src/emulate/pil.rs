@@ -25,11 +25,14 @@
 //! (`telemetry_every`, and at every transition) would send, so the emulated
 //! line carries what it carries in software in the loop.
 //!
-//! What the board does not report is inferred: a transition is a change of
-//! the step's mode; its cause is the fault code of the step's telemetry, else
-//! the host command that leads there (a tilt is reported as `Unstable`, as on
-//! the wire). Completed cycles are counted from the Track steps and the
-//! table's period.
+//! Transitions are the board's own, as software in the loop reports the
+//! controller's: each record's `transitions` counter tells how many the
+//! firmware made since the previous record the emulator read, and its
+//! `last_transition` gives the latest with its cause. When the counter grew
+//! by more than one (two transitions in one step, or records that did not
+//! reach the emulator), only the latest is known: the others are counted in
+//! [`EmulateReport::missed_transitions`](super::EmulateReport), not guessed.
+//! Completed cycles are counted from the Track steps and the table's period.
 
 use std::cell::RefCell;
 use std::collections::VecDeque;
@@ -45,7 +48,7 @@ use strider_firmware::control::mode::ControlMode;
 use strider_firmware::control::robot_bus::{decode_torques, encode_state, state_len, torque_len, TorqueFrame};
 use strider_firmware::control::{quadruped, ControlConfig, Law, Measurement};
 use strider_shared::envelope::{open, unseal};
-use strider_shared::msg::{DevMsg, Fault, HostMsg, Telemetry};
+use strider_shared::msg::{DevMsg, Telemetry};
 use strider_shared::serial::{encode, encoded_max, Decoder};
 use strider_shared::MAX_ENVELOPE;
 
@@ -255,8 +258,9 @@ pub struct Pil {
     out: VecDeque<Vec<u8>>,
     /// Telemetry records not yet matched to a step.
     telemetry: VecDeque<(Telemetry, Vec<u8>)>,
-    /// Commands forwarded since the last step.
-    commands: Vec<HostMsg>,
+    /// The `transitions` counter of the last telemetry record read (the
+    /// board's controller starts afresh, at 0, in lock-step).
+    transitions_seen: u32,
     mode: ControlMode,
     telemetry_every: u32,
     period_us: u64,
@@ -279,7 +283,7 @@ impl Pil {
             owed: 0,
             out: VecDeque::new(),
             telemetry: VecDeque::new(),
-            commands: Vec::new(),
+            transitions_seen: 0,
             mode: ControlMode::Idle,
             telemetry_every,
             period_us: period.map_or(0, |p| (f64::from(p) * 1e6).round() as u64),
@@ -387,29 +391,20 @@ impl Pil {
             }
         }
     }
+}
 
-    /// Why the step went from `from` to `to`: the telemetry's fault, else the
-    /// host command that leads there, else the end of a table.
-    fn cause(&self, from: ControlMode, to: ControlMode, fault: Fault) -> String {
-        if fault != Fault::None {
-            return format!("{fault:?}");
-        }
-        let cmd = self.commands.iter().rev().find_map(|c| {
-            let (name, target) = match c {
-                HostMsg::Start => ("Start", ControlMode::Track),
-                HostMsg::Hold => ("Hold", ControlMode::Hold),
-                HostMsg::Damp => ("Damp", ControlMode::Damp),
-                HostMsg::Stop => ("Stop", ControlMode::Idle),
-                _ => return None,
-            };
-            (target == to).then_some(name)
-        });
-        match cmd {
-            Some(c) => c.into(),
-            None if from == ControlMode::Track && to == ControlMode::Hold => "TableEnded".into(),
-            None => "Unknown".into(),
-        }
-    }
+/// The transitions a telemetry record shows since the record whose counter
+/// was `seen`: the latest one, if the counter moved, as the report gives it,
+/// and how many more the firmware made that the record does not show.
+fn transitions_since(seen: u32, t: &Telemetry) -> (Option<TransitionRecord>, u32) {
+    let made = t.transitions.wrapping_sub(seen);
+    let Some(last) = t.last_transition.filter(|_| made > 0) else {
+        // a counter that moved without a last transition: none can be shown
+        return (None, made);
+    };
+    let name = |m| ControlMode::from_wire(m).map_or_else(|| format!("{m:?}"), |c| format!("{c:?}"));
+    let record = TransitionRecord { t_s: 0.0, from: name(last.from), to: name(last.to), cause: format!("{:?}", last.cause) };
+    (Some(record), made - 1)
 }
 
 impl Firmware for Pil {
@@ -426,9 +421,6 @@ impl Firmware for Pil {
             if let Some(Ok(env)) = self.down.feed(b) {
                 if open(env).is_ok() {
                     self.owed += 1;
-                    if let Ok((_, m)) = unseal::<HostMsg>(env) {
-                        self.commands.push(m);
-                    }
                 }
             }
         }
@@ -452,16 +444,14 @@ impl Firmware for Pil {
             Ok(x) => x,
             Err(e) => return Err(self.fail(format!("robot bus: {e:#}"))),
         };
-        let mut transitions = Vec::new();
-        if tq.mode != self.mode {
-            transitions.push(TransitionRecord { t_s: 0.0, from: format!("{:?}", self.mode), to: format!("{:?}", tq.mode), cause: self.cause(self.mode, tq.mode, t.fault) });
-            if tq.mode == ControlMode::Track {
-                self.track_steps = 0;
-            }
+        let moved = t.transitions != self.transitions_seen;
+        let (latest, missed_transitions) = transitions_since(self.transitions_seen, &t);
+        self.transitions_seen = t.transitions;
+        if tq.mode != self.mode && tq.mode == ControlMode::Track {
+            self.track_steps = 0;
         }
-        self.commands.clear();
         // the records the firmware's configured rate sends reach the host
-        if tq.step.is_multiple_of(self.telemetry_every) || !transitions.is_empty() {
+        if tq.step.is_multiple_of(self.telemetry_every) || moved {
             self.out.push_back(raw);
         }
         self.mode = tq.mode;
@@ -473,7 +463,8 @@ impl Firmware for Pil {
         Ok(StepRecord {
             tau: tq.tau,
             mode: tq.mode,
-            transitions,
+            transitions: latest.into_iter().collect(),
+            missed_transitions,
             tracking_error: std::array::from_fn(|j| if scored { t.tracking_error.get(j).copied().unwrap_or(0.0) } else { 0.0 }),
             s_h: t.stability_index.is_finite().then_some(t.stability_index),
             cycles,
@@ -511,4 +502,40 @@ pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions, o: &PilOptions) -> 
         Some(f) => anyhow::anyhow!("processor in the loop failed: {f}"),
         None => e,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use strider_firmware::control::telemetry::record;
+    use strider_shared::msg::{Fault, Mode, Transition, TransitionCause};
+
+    fn telemetry(transitions: u32, last: Option<(Mode, Mode, TransitionCause)>) -> Telemetry {
+        let last = last.map(|(from, to, cause)| Transition { t_us: 7000, from, to, cause });
+        record(7000, Mode::Damping, Fault::None, &[], &[], &[], &[], None, transitions, last)
+    }
+
+    #[test]
+    fn pil_transitions_are_the_telemetry_ones_in_the_controller_names() {
+        let t = telemetry(3, Some((Mode::Running, Mode::Damping, TransitionCause::Tilt)));
+        let (r, missed) = transitions_since(2, &t);
+        let r = r.expect("the latest transition");
+        assert_eq!((r.from.as_str(), r.to.as_str(), r.cause.as_str(), missed), ("Track", "Damp", "Tilt", 0));
+        // the counter did not move: the record's last transition is an old one
+        assert_eq!(transitions_since(3, &t), (None, 0));
+    }
+
+    #[test]
+    fn pil_a_counter_gap_is_counted_not_guessed() {
+        // a step with NotFinite (Track → Damp) and then Stop (Damp → Idle)
+        let t = telemetry(5, Some((Mode::Damping, Mode::Idle, TransitionCause::Stop)));
+        let (r, missed) = transitions_since(3, &t);
+        assert_eq!(r.map(|r| (r.from, r.to, r.cause)), Some(("Damp".into(), "Idle".into(), "Stop".into())));
+        assert_eq!(missed, 1);
+        // the counter wraps
+        let t = telemetry(1, Some((Mode::Idle, Mode::Holding, TransitionCause::Hold)));
+        assert_eq!(transitions_since(u32::MAX, &t).1, 1);
+        // a moved counter without a transition shows none and misses them all
+        assert_eq!(transitions_since(0, &telemetry(2, None)), (None, 2));
+    }
 }

@@ -368,7 +368,7 @@ where
 }
 
 /// Register a system font for the plots' text (plotters' `ab_glyph` has none built in).
-fn font_ready() -> bool {
+pub(crate) fn font_ready() -> bool {
     use std::sync::OnceLock;
     static READY: OnceLock<bool> = OnceLock::new();
     *READY.get_or_init(|| {
