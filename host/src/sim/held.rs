@@ -9,7 +9,11 @@
 //! straight from the world-frame subspace columns (only the columns of the
 //! dofs that move each foot), the sparse `Lᵀ D L` factor of `M`
 //! ([`TreeFactor`]), `Yᵀ = L⁻ᵀ Jᵀ` and the Cholesky factor of the Delassus
-//! matrix `J M⁻¹ Jᵀ = Y D⁻¹ Yᵀ`, and the kinematics of every foot.
+//! matrix `J M⁻¹ Jᵀ = Y D⁻¹ Yᵀ`, and the kinematics of every foot. A foot's
+//! rows are nonzero only on the chain of dofs from the root to its body
+//! ([`TreeFactor::chain`]): they are kept compact along it, the rows of one
+//! foot are processed together, and a Delassus block of two feet runs over
+//! the common prefix of their chains (the base dofs of a legged robot).
 //! [`HeldContacts::solve`] then gives the accelerations and contact forces
 //! for any torques in a few hundred flops:
 //!
@@ -26,31 +30,39 @@ use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::SimError;
 use super::mode_dynamics::{FootKin, NC};
 use super::tree_factor::TreeFactor;
-use strider_firmware::dynamics::linalg::{cholesky, cholesky_solve};
+use strider_firmware::dynamics::linalg::cholesky_solve;
 use strider_firmware::dynamics::{dynamics_terms, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
 use strider_firmware::spatial::{Mat3, Vec3};
 
 /// The prepared held-contact system of one state and contact mode.
+///
+/// The rows of one foot are nonzero only on the chain of dofs that move it
+/// ([`TreeFactor::chain`]); `j`-, `y`-rows are kept compact along that chain
+/// (entry `p` at the dof of depth `p`), and two feet's chains share a prefix
+/// (the base dofs of a legged robot), over which their Delassus entries run.
 #[derive(Clone, Debug)]
 pub struct HeldContacts<const NV: usize> {
     tf: TreeFactor<NV>,
-    /// Per foot: the dofs that move it (ascending, closed under ancestors).
-    support: Vec<Vec<usize>>,
-    /// Per pair of feet: the dofs that move both.
-    common: Vec<Vec<Vec<usize>>>,
+    /// Per foot: the last dof of its body (its chain), `None` if the body has
+    /// no dofs.
+    last: Vec<Option<usize>>,
+    /// Per pair of feet (`a · nfeet + b`): the length of the common prefix of
+    /// their chains (the dofs that move both).
+    common: Vec<usize>,
+    nfeet: usize,
     /// Constraint rows of the prepared state.
     k: usize,
-    row_foot: [usize; NC],
-    /// Jacobian rows (entries valid on the row's support only).
-    j: Box<[[f64; NV]; NC]>,
-    /// Rows of `Y = J L⁻¹` (entries valid on the row's support only).
+    /// The rows of each foot in contact, in row order.
+    blocks: [Block; NC],
+    nblk: usize,
+    /// Rows of `Y = J L⁻¹`, compact along the row's chain.
     y: Box<[[f64; NV]; NC]>,
     /// `−γ − k_d J q̇ − k_p e` per row.
     base_rhs: [f64; NC],
     nle: [f64; NV],
     dinv: [f64; NV],
-    /// Cholesky factor of the Delassus matrix.
+    /// Cholesky factor of the Delassus matrix (lower triangle).
     del: Box<[[f64; NC]; NC]>,
     /// The rotation of each foot frame (world axes of its columns).
     pub rot: Vec<Mat3<f64>>,
@@ -69,27 +81,31 @@ impl<const NV: usize> HeldContacts<NV> {
     /// The solver for `model` with the feet `feet`.
     pub fn new<const NB: usize>(model: &Model<f64, NB, NV>, feet: &[Foot]) -> Self {
         let tf = TreeFactor::new(model);
-        let support: Vec<Vec<usize>> = feet
+        let last: Vec<Option<usize>> = feet
             .iter()
             .map(|f| {
                 let body = model.frames.get(f.frame).map(|fr| fr.body).unwrap_or(0);
                 match model.bodies.get(body) {
-                    Some(b) if b.nv() > 0 => tf.support(b.idx_v + b.nv() - 1),
-                    _ => Vec::new(),
+                    Some(b) if b.nv() > 0 => Some(b.idx_v + b.nv() - 1),
+                    _ => None,
                 }
             })
             .collect();
-        let common = support
-            .iter()
-            .map(|a| support.iter().map(|b| a.iter().copied().filter(|i| b.contains(i)).collect()).collect())
-            .collect();
+        let chain = |l: &Option<usize>| l.map(|l| tf.chain(l)).unwrap_or(&[]);
+        let mut common = Vec::with_capacity(feet.len() * feet.len());
+        for a in &last {
+            for b in &last {
+                common.push(chain(a).iter().zip(chain(b)).take_while(|(x, y)| x == y).count());
+            }
+        }
         HeldContacts {
             tf,
-            support,
+            last,
             common,
+            nfeet: feet.len(),
             k: 0,
-            row_foot: [0; NC],
-            j: Box::new([[0.0; NV]; NC]),
+            blocks: [Block::default(); NC],
+            nblk: 0,
             y: Box::new([[0.0; NV]; NC]),
             base_rhs: [0.0; NC],
             nle: [0.0; NV],
@@ -146,6 +162,7 @@ impl<const NV: usize> HeldContacts<NV> {
         self.kin.clear();
         self.rot.clear();
         let mut k = 0;
+        self.nblk = 0;
         for (fi, f) in feet.iter().enumerate() {
             let fr = model.frames.get(f.frame).ok_or(ModelError::NoSuchFrame)?;
             let body = fr.body;
@@ -163,21 +180,26 @@ impl<const NV: usize> HeldContacts<NV> {
             if k + rows > NC {
                 return Err(SimError::Model(ModelError::TooManyContacts));
             }
-            let sup = &self.support[fi];
+            let last = self.last[fi];
+            let ch = last.map(|l| self.tf.chain(l)).unwrap_or(&[]);
+            let m = ch.len();
             // the acceleration at q̈ = 0, gravity excluded (world frame)
             let oa = data.oa[body] - g;
             let e = p - Vec3::from_array(st.anchor);
             let mut gamma = [0.0; 6];
             let mut err = [0.0; 6];
+            let yk = &mut self.y[k..k + rows];
             match f.kind {
                 ContactKind::Point => {
                     // world-aligned rows at the foot point
-                    for &c in sup {
-                        let s = data.o_s[c];
-                        let l = s.lin + s.ang.cross(p);
-                        self.j[k][c] = l.x;
-                        self.j[k + 1][c] = l.y;
-                        self.j[k + 2][c] = l.z;
+                    if let [y0, y1, y2] = yk {
+                        for (((a, b), c), &col) in y0.iter_mut().zip(y1.iter_mut()).zip(y2.iter_mut()).zip(ch) {
+                            let s = data.o_s[col];
+                            let l = s.lin + s.ang.cross(p);
+                            *a = l.x;
+                            *b = l.y;
+                            *c = l.z;
+                        }
                     }
                     // classical acceleration of the foot point
                     let a = oa.lin + oa.ang.cross(p) + ov.ang.cross(vp);
@@ -187,12 +209,12 @@ impl<const NV: usize> HeldContacts<NV> {
                 ContactKind::Flat => {
                     // rows in the sole's axes: [linear; angular] at its origin
                     let r = om.rot;
-                    for &c in sup {
-                        let s = data.o_s[c];
+                    for (pi, &col) in ch.iter().enumerate() {
+                        let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
                         let w = r.tr_mul_vec(s.ang);
-                        for (d, x) in [l.x, l.y, l.z, w.x, w.y, w.z].into_iter().enumerate() {
-                            self.j[k + d][c] = x;
+                        for (row, x) in yk.iter_mut().zip([l.x, l.y, l.z, w.x, w.y, w.z]) {
+                            row[pi] = x;
                         }
                     }
                     let al = r.tr_mul_vec(oa.lin + oa.ang.cross(p));
@@ -202,14 +224,16 @@ impl<const NV: usize> HeldContacts<NV> {
                 }
             }
             for d in 0..rows {
-                let row = &self.j[k + d];
                 let mut jv = 0.0;
-                for &c in sup {
-                    jv += row[c] * v[c];
+                for (x, &col) in yk[d][..m].iter().zip(ch) {
+                    jv += x * v[col];
                 }
                 // J q̈ = −γ − kd J v − kp e
                 self.base_rhs[k + d] = -gamma[d] - kd * jv - kp * err[d];
-                self.row_foot[k + d] = fi;
+            }
+            if let Some(b) = self.blocks.get_mut(self.nblk) {
+                *b = Block { row: k, rows, foot: fi, last: last.unwrap_or(0), len: m };
+                self.nblk += 1;
             }
             k += rows;
         }
@@ -219,25 +243,53 @@ impl<const NV: usize> HeldContacts<NV> {
         for i in 0..nv {
             self.dinv[i] = 1.0 / self.tf.d(i);
         }
-        for r in 0..k {
-            let sup = &self.support[self.row_foot[r]];
-            for &c in sup {
-                self.y[r][c] = self.j[r][c];
-            }
-            self.tf.solve_lt_sparse(&mut self.y[r], sup);
-        }
-        for r in 0..k {
-            for c in 0..=r {
-                let mut s = 0.0;
-                let (yr, yc) = (&self.y[r], &self.y[c]);
-                for &i in &self.common[self.row_foot[r]][self.row_foot[c]] {
-                    s += yr[i] * yc[i] * self.dinv[i];
+        let blocks = &self.blocks[..self.nblk];
+        // Y = J L⁻¹, the rows of a foot together along its chain
+        for bl in blocks {
+            let y = &mut self.y[bl.row..bl.row + bl.rows];
+            match y {
+                [y0, y1, y2] => self.tf.solve_lt_chain3(bl.last, [&mut y0[..bl.len], &mut y1[..bl.len], &mut y2[..bl.len]]),
+                _ => {
+                    for yr in y {
+                        self.tf.solve_lt_chain(bl.last, &mut yr[..bl.len]);
+                    }
                 }
-                self.del[r][c] = s;
-                self.del[c][r] = s;
             }
         }
-        cholesky(&mut self.del, k)?;
+        // the Delassus matrix Y D⁻¹ Yᵀ (lower triangle), block by block over
+        // the dofs that move both feet (a prefix of both chains)
+        let mut dc = [0.0; NV];
+        for (ia, ba) in blocks.iter().enumerate() {
+            let ch = self.tf.chain(ba.last).get(..ba.len).unwrap_or(&[]);
+            for (x, &c) in dc.iter_mut().zip(ch) {
+                *x = self.dinv[c];
+            }
+            for bb in &blocks[..=ia] {
+                let n = self.common[ba.foot * self.nfeet + bb.foot];
+                let ya = &self.y[ba.row..ba.row + ba.rows];
+                let yb = &self.y[bb.row..bb.row + bb.rows];
+                match (ya, yb) {
+                    ([a0, a1, a2], [b0, b1, b2]) => {
+                        let s = delassus_block3([&a0[..n], &a1[..n], &a2[..n]], [&b0[..n], &b1[..n], &b2[..n]], &dc[..n]);
+                        for (i, si) in s.iter().enumerate() {
+                            self.del[ba.row + i][bb.row..bb.row + 3].copy_from_slice(si);
+                        }
+                    }
+                    _ => {
+                        for (i, yr) in ya.iter().enumerate() {
+                            for (j, yc) in yb.iter().enumerate() {
+                                let mut s = 0.0;
+                                for ((a, b), di) in yr[..n].iter().zip(&yc[..n]).zip(&dc[..n]) {
+                                    s += a * b * di;
+                                }
+                                self.del[ba.row + i][bb.row + j] = s;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        cholesky_lower(&mut self.del, k)?;
         self.key.extend_from_slice(q);
         self.key.extend_from_slice(v);
         self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
@@ -246,38 +298,147 @@ impl<const NV: usize> HeldContacts<NV> {
 
     /// The accelerations (into `ddq`, length nv) and the multipliers (into
     /// [`HeldContacts::lambda`]) of the prepared state for the torques `tau`.
+    ///
+    /// With `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ` and `Y = J L⁻¹`: `w = D⁻¹ L⁻ᵀ (τ − nle)`,
+    /// `J q̈₀ = Y w`, `q̈ = L⁻¹ (w + D⁻¹ Yᵀ λ)`.
     pub fn solve(&mut self, tau: &[f64], ddq: &mut [f64]) {
-        let nv = ddq.len();
+        let nv = ddq.len().min(NV);
         let k = self.k;
-        for i in 0..nv {
-            ddq[i] = tau[i] - self.nle[i];
+        for ((x, t), n) in ddq.iter_mut().zip(tau).zip(&self.nle) {
+            *x = t - n;
         }
-        self.tf.solve(ddq);
+        self.tf.solve_lt(ddq);
+        for (x, di) in ddq.iter_mut().zip(&self.dinv) {
+            *x *= di;
+        }
+        let blocks = &self.blocks[..self.nblk];
+        // J q̈₀ = Y w, per foot along its chain
         let mut b = [0.0; NC];
-        for r in 0..k {
-            let row = &self.j[r];
-            let mut s = 0.0;
-            for &c in &self.support[self.row_foot[r]] {
-                s += row[c] * ddq[c];
+        for bl in blocks {
+            let ch = self.tf.chain(bl.last).get(..bl.len).unwrap_or(&[]);
+            let ys = &self.y[bl.row..bl.row + bl.rows];
+            let bs = &mut b[bl.row..bl.row + bl.rows];
+            let rhs = &self.base_rhs[bl.row..bl.row + bl.rows];
+            match (ys, &mut *bs) {
+                ([y0, y1, y2], [b0, b1, b2]) => {
+                    let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+                    for (((a0, a1), a2), &c) in y0.iter().zip(y1).zip(y2).zip(ch) {
+                        let w = ddq[c];
+                        s0 += a0 * w;
+                        s1 += a1 * w;
+                        s2 += a2 * w;
+                    }
+                    *b0 = rhs[0] - s0;
+                    *b1 = rhs[1] - s1;
+                    *b2 = rhs[2] - s2;
+                }
+                _ => {
+                    for ((yr, br), r) in ys.iter().zip(bs.iter_mut()).zip(rhs) {
+                        let mut s = 0.0;
+                        for (y, &c) in yr.iter().zip(ch) {
+                            s += y * ddq[c];
+                        }
+                        *br = r - s;
+                    }
+                }
             }
-            b[r] = self.base_rhs[r] - s;
         }
         cholesky_solve(&self.del, k, &mut b[..k]);
+        // Yᵀ λ
         let mut z = [0.0; NV];
-        for r in 0..k {
-            let l = b[r];
-            let yr = &self.y[r];
-            for &i in &self.support[self.row_foot[r]] {
-                z[i] += yr[i] * l;
+        for bl in blocks {
+            let ch = self.tf.chain(bl.last).get(..bl.len).unwrap_or(&[]);
+            let ys = &self.y[bl.row..bl.row + bl.rows];
+            let ls = &b[bl.row..bl.row + bl.rows];
+            match (ys, ls) {
+                ([y0, y1, y2], [l0, l1, l2]) => {
+                    for (((a0, a1), a2), &c) in y0.iter().zip(y1).zip(y2).zip(ch) {
+                        let mut t = z[c];
+                        t += a0 * l0;
+                        t += a1 * l1;
+                        t += a2 * l2;
+                        z[c] = t;
+                    }
+                }
+                _ => {
+                    for (yr, l) in ys.iter().zip(ls) {
+                        for (y, &c) in yr.iter().zip(ch) {
+                            z[c] += y * l;
+                        }
+                    }
+                }
             }
         }
-        for i in 0..nv {
-            z[i] *= self.dinv[i];
+        for ((x, zi), di) in ddq.iter_mut().zip(&z[..nv]).zip(&self.dinv) {
+            *x += zi * di;
         }
-        self.tf.solve_l(&mut z[..nv]);
-        for i in 0..nv {
-            ddq[i] += z[i];
-        }
+        self.tf.solve_l(ddq);
         self.lambda = b;
     }
 }
+
+/// The rows of one foot in contact.
+#[derive(Clone, Copy, Debug, Default)]
+struct Block {
+    /// First row and number of rows.
+    row: usize,
+    rows: usize,
+    foot: usize,
+    /// The last dof of the foot's chain and the chain's length.
+    last: usize,
+    len: usize,
+}
+
+/// The 3×3 block `Σ_p a_i[p] b_j[p] d[p]` of the Delassus matrix for two
+/// point feet (`a_i`, `b_j`, `d` of one length: the common dofs).
+#[inline]
+fn delassus_block3(a: [&[f64]; 3], b: [&[f64]; 3], d: &[f64]) -> [[f64; 3]; 3] {
+    let mut s = [[0.0; 3]; 3];
+    let n = d.len().min(a[0].len()).min(a[1].len()).min(a[2].len()).min(b[0].len()).min(b[1].len()).min(b[2].len());
+    for p in 0..n {
+        let dp = d[p];
+        let (x, y) = ([a[0][p], a[1][p], a[2][p]], [b[0][p], b[1][p], b[2][p]]);
+        for (si, xi) in s.iter_mut().zip(x) {
+            for (sij, yj) in si.iter_mut().zip(y) {
+                *sij += xi * yj * dp;
+            }
+        }
+    }
+    s
+}
+
+/// The Cholesky factor `L` (`a = L Lᵀ`) of the leading `n×n` block of the SPD
+/// matrix `a`, in place, from its lower triangle only (the firmware's
+/// [`strider_firmware::dynamics::linalg::cholesky`], the same arithmetic on
+/// row slices). [`ModelError::Singular`] for a pivot below `64 ε` times the
+/// largest diagonal entry.
+fn cholesky_lower<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Result<(), ModelError> {
+    if n > N {
+        return Err(ModelError::TooManyContacts);
+    }
+    let scale = (0..n).fold(0.0f64, |s, j| s.max(a[j][j].abs()));
+    let tiny = scale * f64::EPSILON * 64.0;
+    for j in 0..n {
+        let (above, below) = a.split_at_mut(j + 1);
+        let rj = &mut above[j];
+        let mut d = rj[j];
+        for x in &rj[..j] {
+            d -= x * x;
+        }
+        if !(d > tiny) || !d.is_finite() {
+            return Err(ModelError::Singular);
+        }
+        let l = d.sqrt();
+        rj[j] = l;
+        let inv = 1.0 / l;
+        for ri in below[..n - j - 1].iter_mut() {
+            let mut s = ri[j];
+            for (x, y) in ri[..j].iter().zip(&rj[..j]) {
+                s -= x * y;
+            }
+            ri[j] = s * inv;
+        }
+    }
+    Ok(())
+}
+
