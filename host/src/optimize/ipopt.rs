@@ -308,6 +308,9 @@ impl NlpSolver for Ipopt {
             -1 | -4 => Status::Limit,
             c => Status::Failed(format!("IPOPT status {c}")),
         };
-        SolveOutcome { status, x, objective: obj, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}") }
+        // IPOPT 3.11 leaves the objective unset on some exits (the CPU-time
+        // limit): report the objective of the point it returns
+        let objective = if x.iter().all(|v| v.is_finite()) { nlp.f(&x) } else { obj };
+        SolveOutcome { status, x, objective, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}") }
     }
 }
