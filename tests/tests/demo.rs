@@ -1,12 +1,12 @@
 //! The stages of `strider demo` on a trot that needs no solve (the heuristic
-//! guess of `examples/quadruped-trot.toml` as a "solution"): its gait table is
+//! guess of `examples/quadruped-trot-demo.toml` as a "solution"): its gait table is
 //! accepted by the emulated firmware over the real protocol (model hash,
 //! joint names and limits of the firmware), the open-loop simulation and the
 //! Floquet analysis run, and the report is written.
 
 use std::sync::Arc;
 
-use strider_host::demo::{self, DemoReport, TROT_TOML};
+use strider_host::demo::{self, DemoReport, ShippedSolution, TROT_SOLUTION, TROT_TOML};
 use strider_host::emulate::{run as emulate, EmulateOptions};
 use strider_host::optimize::{guess, GaitProblem, Setup, SolveOutcome, Solution, Status, Transcription};
 
@@ -53,9 +53,37 @@ fn simulation_floquet_and_report() {
         emulation: None,
         emulation_error: Some("not run".into()),
         stage_seconds: [0.0; 4],
+        fallback: None,
     };
     let md = demo::markdown(&r);
     for key in ["min S_H", "Floquet", "1621", "energy per metre", "not run"] {
         assert!(md.contains(key), "{key} missing from the report");
     }
+}
+
+/// The shipped solution (the demo's warm start) is a real solution of the
+/// shipped problem: on its own grid it meets every constraint and bound to the
+/// problem's constraint tolerance, and it trots at the problem's speed with
+/// the paper's two diagonal legs down.
+#[test]
+fn shipped_solution_solves_the_shipped_problem() {
+    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).unwrap();
+    let p = GaitProblem::from_toml(TROT_TOML, "trot").unwrap();
+    let s = Arc::new(Setup::new(&p).unwrap());
+    let fracs = if sh.fracs.is_empty() { guess::uniform(&[1.0], p.grid.intervals) } else { sh.fracs.clone() };
+    let tr = Transcription::new(s, &fracs);
+    assert_eq!(tr.n, sh.x.len(), "{}", sh.generator);
+    assert_eq!(tr.phases.iter().map(|pv| pv.n).sum::<usize>(), p.grid.intervals);
+    let (viol, row) = tr.max_violation(&sh.x);
+    assert!(viol < 1e-6, "max violation {viol:e} at {:?}", row.map(|r| tr.row_name(r)));
+    let sol = Solution {
+        x: sh.x.clone(),
+        outcome: SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() },
+        tr,
+        stages: Vec::new(),
+        eval_seconds: 0.0,
+    };
+    let r = sol.report("shipped");
+    assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
+    assert!(r.energy_per_meter > 0.0 && r.energy_per_meter.is_finite(), "{}", r.energy_per_meter);
 }

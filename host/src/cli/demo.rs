@@ -11,11 +11,11 @@ use crate::demo::{self, DemoOptions, DemoStart};
 /// Where the optimization starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StartArg {
-    /// The heuristic guess with IPOPT; the shipped IPOPT solution, re-solved, with ripopt.
+    /// The shipped IPOPT solution, re-solved, if it fits the problem; else the heuristic guess.
     Auto,
     /// Strider's heuristic guess.
     Guess,
-    /// The shipped IPOPT solution (examples/quadruped-trot-solution.json), re-solved by the backend.
+    /// The shipped IPOPT solution (examples/quadruped-trot-demo-solution.json), re-solved by the backend.
     Shipped,
 }
 
@@ -37,6 +37,10 @@ pub struct DemoArgs {
     /// Also write the optimized NLP variables to this file (the shipped solution's format).
     #[arg(long)]
     pub write_solution: Option<PathBuf>,
+    /// Start from this solution file instead of the shipped one built into the binary
+    /// (`examples/quadruped-trot-demo-solution.json` at build time); implies `--start shipped` unless `--start guess`.
+    #[arg(long)]
+    pub solution: Option<PathBuf>,
     /// Wall-time budget of each optimizer solve, s (the demo's stages after it
     /// run on the last point if it does not converge within it).
     #[arg(long, default_value_t = 60.0)]
@@ -59,6 +63,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<i32> {
         cycles: a.cycles,
         write_solution: a.write_solution,
         max_optimize_seconds: a.max_seconds,
+        solution: a.solution,
     };
     let t = std::time::Instant::now();
     let r = demo::run(&o, &mut |l| eprintln!("{l}"))?;

@@ -39,6 +39,12 @@ pub struct OptimizeArgs {
     /// of (|value| + 0.05), uniformly at random, clipped to its bounds.
     #[arg(long, default_value_t = 0.1)]
     pub perturb_size: f64,
+    /// Simulate the optimized cycle open loop with its own torques in the
+    /// hybrid simulator, compare it with the collocated one and compute its
+    /// largest Floquet multiplier (finite-difference monodromy matrix): into
+    /// `report.json` and `simulation.json`.
+    #[arg(long)]
+    pub simulate: bool,
 }
 
 /// Write the outputs of a solution into `dir`.
@@ -73,7 +79,24 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         return perturb_study(&p, n, a.seed, a.perturb_size, &a.out);
     }
     let sol = optimize::solve(&p, Start::Heuristic, &mut |line| eprintln!("{line}"))?;
-    let r = write_outputs(&sol, &name, &a.out)?;
+    let mut r = write_outputs(&sol, &name, &a.out)?;
+    if a.simulate {
+        match crate::demo::simulate(&sol) {
+            Ok(c) => {
+                println!(
+                    "simulated open loop: joints within {:.4} rad of the collocated cycle, base height {:+.4} m after one cycle; largest Floquet multiplier {}",
+                    c.max_joint_deviation_rad,
+                    c.end_height_deviation_m,
+                    c.max_floquet_multiplier.map_or_else(|| format!("- ({})", c.floquet_error.clone().unwrap_or_default()), |m| format!("{m:.1}"))
+                );
+                r.max_floquet_multiplier = c.max_floquet_multiplier;
+                r.simulated_max_joint_deviation_rad = Some(c.max_joint_deviation_rad);
+                std::fs::write(a.out.join("simulation.json"), serde_json::to_string_pretty(&c)?)?;
+                std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&r)?)?;
+            }
+            Err(e) => println!("simulation of the optimized cycle failed: {e}"),
+        }
+    }
     println!(
         "{}: {} in {} iterations, {:.3} s; objective {:.6}, max violation {:.1e}; speed {:.4} m/s, step {:.4} m, period {:.4} s, {:.3} J/m",
         name, r.status, r.iterations, r.solve_seconds, r.objective, r.max_violation, r.speed_mps, r.step_length_m, r.period_s, r.energy_per_meter

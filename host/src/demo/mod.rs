@@ -1,7 +1,8 @@
 //! `strider demo`: the whole pipeline on the built-in quadruped.
 //!
-//! 1. **Optimize** the trot of `examples/quadruped-trot.toml` (44 grid
-//!    points, Joule loss per distance) by direct collocation
+//! 1. **Optimize** the trot of `examples/quadruped-trot-demo.toml` (the
+//!    problem of `examples/quadruped-trot.toml` on 20 intervals refined from
+//!    10, Joule loss per distance) by direct collocation
 //!    ([`crate::optimize::solve`]).
 //! 2. **Simulate** the optimized cycle open loop with its own torques in the
 //!    hybrid simulator ([`crate::sim`]), compare with the collocated
@@ -17,13 +18,17 @@
 //! Each stage is also a command of its own: `strider optimize`, `strider
 //! simulate`, `strider emulate`.
 //!
-//! The start of the optimization: with the IPOPT backend (a build with
-//! `--features ipopt`) from Strider's heuristic guess; with the default
-//! pure-Rust backend (ripopt), which does not converge this trot from the
-//! guess in the demo's time budget, from the shipped IPOPT solution
-//! `examples/quadruped-trot-solution.json`, which ripopt then re-solves to its
-//! own tolerance (so the numbers are ripopt's, checked by its KKT test, not
-//! copied). `--start guess` forces the heuristic guess with any backend.
+//! The start of the optimization: by default from the shipped IPOPT solution
+//! `examples/quadruped-trot-demo-solution.json` (on its own refined grid), which
+//! the backend re-solves to its own tolerance, so the numbers are the
+//! backend's, checked by its convergence test, not copied. This is the
+//! paper's "after good starting values": from Strider's heuristic guess the
+//! continuation of `examples/quadruped-trot-demo.toml` (10, then 20 intervals)
+//! takes minutes with the exact Hessian, not the demo's few tens of seconds.
+//! (The paper's 44 grid points, `examples/quadruped-trot.toml`, do not
+//! converge yet; the demo uses the 21-point grid that does.)
+//! `--start guess` runs that cold solve with any backend (and `--write-solution`
+//! refreshes the shipped file from it).
 
 use std::path::{Path, PathBuf};
 
@@ -39,15 +44,15 @@ use crate::sim::{ContactState, SimConfig, Simulator};
 use strider_firmware::dynamics::ContactKind;
 
 /// The demo's problem: the shipped trot.
-pub const TROT_TOML: &str = include_str!("../../../examples/quadruped-trot.toml");
+pub const TROT_TOML: &str = include_str!("../../../examples/quadruped-trot-demo.toml");
 /// An IPOPT solution of [`TROT_TOML`] on its grid (variables `x`), the warm
 /// start of the default backend.
-pub const TROT_SOLUTION: &str = include_str!("../../../examples/quadruped-trot-solution.json");
+pub const TROT_SOLUTION: &str = include_str!("../../../examples/quadruped-trot-demo-solution.json");
 
 /// Where the optimization starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DemoStart {
-    /// The heuristic guess with IPOPT, the shipped solution with ripopt.
+    /// The shipped solution if it fits the problem, else the heuristic guess.
     Auto,
     /// Strider's heuristic guess.
     Guess,
@@ -70,6 +75,9 @@ pub struct DemoOptions {
     pub write_solution: Option<PathBuf>,
     /// Wall-time budget of each NLP solve (s); the problem's own limit if smaller.
     pub max_optimize_seconds: f64,
+    /// Start from this solution file (the shipped file's format) instead of
+    /// the copy of `examples/quadruped-trot-demo-solution.json` built into the binary.
+    pub solution: Option<PathBuf>,
 }
 
 /// The shipped solution file.
@@ -83,6 +91,10 @@ pub struct ShippedSolution {
     pub variables: usize,
     /// The variables.
     pub x: Vec<f64>,
+    /// Per phase, the interval shares of the phase duration of the grid the
+    /// variables live on (a refined grid is not uniform); uniform if absent.
+    #[serde(default)]
+    pub fracs: Vec<Vec<f64>>,
 }
 
 /// The open-loop simulation of one optimized cycle.
@@ -127,6 +139,9 @@ pub struct DemoReport {
     pub emulation_error: Option<String>,
     /// Wall time per stage (s): optimize, simulate, emulate, report.
     pub stage_seconds: [f64; 4],
+    /// Set when the re-solve of the shipped solution did not converge and
+    /// the later stages ran on the shipped solution instead: why.
+    pub fallback: Option<String>,
 }
 
 fn default_backend() -> &'static str {
@@ -138,14 +153,21 @@ fn default_backend() -> &'static str {
 }
 
 /// The shipped solution as a [`Solution`] on `p`'s grid, for a warm start.
-fn shipped(p: &GaitProblem) -> anyhow::Result<Solution> {
-    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).context("examples/quadruped-trot-solution.json")?;
+fn shipped(p: &GaitProblem, file: Option<&Path>) -> anyhow::Result<Solution> {
+    let sh: ShippedSolution = match file {
+        Some(f) => {
+            let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("{}", f.display()))?
+        }
+        None => serde_json::from_str(TROT_SOLUTION).context("examples/quadruped-trot-demo-solution.json")?,
+    };
     let s = std::sync::Arc::new(optimize::Setup::new(p)?);
     let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
-    let tr = Transcription::new(s, &optimize::guess::uniform(&shares, p.grid.intervals));
+    let fracs = if sh.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { sh.fracs.clone() };
+    let tr = Transcription::new(s, &fracs);
     if sh.variables != tr.n || sh.x.len() != tr.n {
         anyhow::bail!(
-            "the shipped solution has {} variables, the transcription {}: refresh it with `strider demo --backend ipopt --start guess --write-solution examples/quadruped-trot-solution.json` (a build with --features ipopt)",
+            "the shipped solution has {} variables, the transcription {}: refresh it with `strider demo --backend ipopt --start guess --write-solution examples/quadruped-trot-demo-solution.json` (a build with --features ipopt)",
             sh.x.len(),
             tr.n
         );
@@ -213,20 +235,20 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
 
 /// Run the demo; `log` gets a line per step.
 pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoReport> {
-    let mut p = GaitProblem::from_toml(TROT_TOML, "examples/quadruped-trot.toml")?;
+    let mut p = GaitProblem::from_toml(TROT_TOML, "examples/quadruped-trot-demo.toml")?;
     p.solver.backend = o.backend.clone().unwrap_or_else(|| default_backend().to_string());
     p.solver.print_level = 0;
     p.solver.max_seconds = p.solver.max_seconds.min(o.max_optimize_seconds);
     let from_shipped = match o.start {
         DemoStart::Guess => false,
         DemoStart::Shipped => true,
-        DemoStart::Auto => p.solver.backend != "ipopt",
+        DemoStart::Auto => true,
     };
     std::fs::create_dir_all(&o.out).with_context(|| format!("creating {}", o.out.display()))?;
     let t = std::time::Instant::now();
     log(&format!("1/4 optimize: {} with {}, from {}", p.name, p.solver.backend, if from_shipped { "the shipped IPOPT solution" } else { "the heuristic guess" }));
     let warm = if from_shipped {
-        match shipped(&p) {
+        match shipped(&p, o.solution.as_deref()) {
             Ok(w) => Some(w),
             Err(e) if o.start == DemoStart::Auto => {
                 log(&format!("    no usable shipped solution ({e}); starting from the heuristic guess"));
@@ -239,7 +261,20 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     };
     let from_shipped = warm.is_some();
     let start = warm.as_ref().map_or(Start::Heuristic, Start::Warm);
-    let sol = optimize::solve(&p, start, &mut |l| log(&format!("    {l}")))?;
+    let solved = optimize::solve(&p, start, &mut |l| log(&format!("    {l}")))?;
+    // a re-solve of the shipped solution that does not converge (another
+    // backend's tolerance, its time budget) must not replace that solution
+    let (sol, fallback) = match warm {
+        Some(w) if !solved.outcome.status.converged() => {
+            let why = format!(
+                "the {} re-solve of the shipped solution stopped with {:?} after {} iterations; the later stages use the shipped IPOPT solution itself",
+                p.solver.backend, solved.outcome.status, solved.outcome.iterations
+            );
+            log(&format!("    {why}"));
+            (w, Some(why))
+        }
+        _ => (solved, None),
+    };
     let report = crate::cli::optimize::write_outputs(&sol, &p.name, &o.out.join("optimize"))?;
     if let Some(path) = &o.write_solution {
         let sh = ShippedSolution {
@@ -247,6 +282,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
             problem: p.name.clone(),
             variables: sol.tr.n,
             x: sol.x.clone(),
+            fracs: sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect(),
         };
         std::fs::write(path, serde_json::to_string(&sh)?).with_context(|| format!("writing {}", path.display()))?;
     }
@@ -261,7 +297,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
         report.energy_per_meter,
         report.min_s_h.map_or("-".into(), |v| format!("{v:.4}"))
     ));
-    if !sol.outcome.status.converged() {
+    if !sol.outcome.status.converged() && fallback.is_none() {
         log("    the optimization did not converge: the later stages run on its last point");
     }
     let t = std::time::Instant::now();
@@ -312,6 +348,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
         emulation,
         emulation_error,
         stage_seconds: [t_opt, t_sim, t_emu, 0.0],
+        fallback,
     };
     plots(&sol, &r, &o.out).map_err(|e| anyhow::anyhow!("writing plots: {e}"))?;
     r.stage_seconds[3] = t.elapsed().as_secs_f64();
@@ -383,6 +420,10 @@ pub fn markdown(r: &DemoReport) -> String {
         "The built-in Sony-like quadruped (1.5 kg, 9 links, universal hips, 18 position states) trots; the gait was optimized by direct collocation (Hermite-Simpson, {} backend, from {}), simulated open loop with its own torques, then uploaded over the wire protocol to the firmware's control loop running against the simulator (software in the loop).",
         r.backend, r.start
     ));
+    if let Some(f) = &r.fallback {
+        w(String::new());
+        w(format!("**Note:** {f}."));
+    }
     w(String::new());
     w("## 1. The optimized gait".into());
     w(String::new());
@@ -396,7 +437,7 @@ pub fn markdown(r: &DemoReport) -> String {
     w(format!("| max violation | {:.1e} | largest constraint residual of the solution |", o.max_violation));
     w(String::new());
     w(format!(
-        "NLP size: {} variables, {} equality and {} inequality constraints ({} Jacobian nonzeros); the paper's trot at 44 grid points had {}, {} and {}. Strider's transcription carries the accelerations and contact forces as variables at every grid point *and* every interval midpoint (Hermite-Simpson collocation, with an inverse-dynamics residual) and the full 36 states, where the paper's DIRCOL used the states and controls at the grid points of a reduced model; the NLP is larger but every constraint touches one point, so it stays very sparse.",
+        "NLP size (this grid): {} variables, {} equality and {} inequality constraints ({} Jacobian nonzeros); the paper's trot at 44 grid points had {}, {} and {} (Strider at 44 grid points: 5797, 5282 and 348, `examples/quadruped-trot.toml`). Strider's transcription carries the accelerations and contact forces as variables at every grid point *and* every interval midpoint (Hermite-Simpson collocation, with an inverse-dynamics residual) and the full 36 states, where the paper's DIRCOL used the states and controls at the grid points of a reduced model; the NLP is larger but every constraint touches one point, so it stays very sparse.",
         o.variables, o.equality_constraints, o.inequality_constraints, o.jacobian_nonzeros, r.paper_nlp_size[0], r.paper_nlp_size[1], r.paper_nlp_size[2]
     ));
     w(String::new());
@@ -429,7 +470,7 @@ pub fn markdown(r: &DemoReport) -> String {
     }
     w(String::new());
     w(format!(
-        "Stage times: optimize {:.1} s, simulate {:.1} s, emulate {:.1} s, report {:.1} s. Each stage on its own: `strider optimize examples/quadruped-trot.toml --out DIR`, `strider simulate`, `strider emulate --gait DIR/gait.json`.",
+        "Stage times: optimize {:.1} s, simulate {:.1} s, emulate {:.1} s, report {:.1} s. Each stage on its own: `strider optimize examples/quadruped-trot-demo.toml --out DIR --simulate`, `strider simulate`, `strider emulate --gait DIR/gait.json`.",
         r.stage_seconds[0], r.stage_seconds[1], r.stage_seconds[2], r.stage_seconds[3]
     ));
     m

@@ -114,10 +114,23 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
                 (nf, Some((nt, x0)), true)
             }
             (None, Start::Warm(sol)) => {
+                // a solution with as many intervals per phase as this grid
+                // keeps its own (possibly refined) grid and point exactly;
+                // any other is interpolated onto the uniform grid
                 let nf = guess::uniform(&shares, total);
-                let nt = Transcription::new(s.clone(), &nf);
-                let x0 = guess::regrid(&sol.tr, &sol.x, &nt);
-                (nf, Some((nt, x0)), true)
+                let same = sol.tr.phases.len() == nf.len()
+                    && sol.tr.phases.iter().zip(&nf).all(|(pv, f)| pv.n == f.len())
+                    && sol.x.len() == sol.tr.n;
+                if same {
+                    let own: Vec<Vec<f64>> = sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect();
+                    let nt = Transcription::new(s.clone(), &own);
+                    let x0 = if nt.n == sol.x.len() { sol.x.clone() } else { guess::regrid(&sol.tr, &sol.x, &nt) };
+                    (own, Some((nt, x0)), true)
+                } else {
+                    let nt = Transcription::new(s.clone(), &nf);
+                    let x0 = guess::regrid(&sol.tr, &sol.x, &nt);
+                    (nf, Some((nt, x0)), true)
+                }
             }
             (None, Start::Point(x)) => {
                 let nf = guess::uniform(&shares, total);

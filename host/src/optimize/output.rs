@@ -55,8 +55,13 @@ pub struct Report {
     /// Smallest S_H over the cycle (kg·m²/s) at the grid points, `v_tip^max`
     /// = [`super::stability::DEFAULT_V_TIP_MAX`]; null for a robot that is not a quadruped.
     pub min_s_h: Option<f64>,
-    /// Largest Floquet multiplier of the simulated gait (null until the simulator check is wired in).
+    /// Largest Floquet multiplier (modulus) of the optimized cycle simulated
+    /// open loop with its own torques (`strider optimize --simulate`; null
+    /// without it or when the analysis fails).
     pub max_floquet_multiplier: Option<f64>,
+    /// Largest deviation of the actuated joints of that simulation from the
+    /// collocated cycle at the grid points (rad; null without `--simulate`).
+    pub simulated_max_joint_deviation_rad: Option<f64>,
     /// Stages of the continuation.
     pub stages: Vec<Stage>,
 }
@@ -185,6 +190,7 @@ impl Solution {
             knee_amplitude_m: knees,
             min_s_h: self.min_s_h(super::stability::DEFAULT_V_TIP_MAX),
             max_floquet_multiplier: None,
+            simulated_max_joint_deviation_rad: None,
             stages: self.stages.clone(),
         }
     }
