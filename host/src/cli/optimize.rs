@@ -81,7 +81,7 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
     let sol = optimize::solve(&p, Start::Heuristic, &mut |line| eprintln!("{line}"))?;
     let mut r = write_outputs(&sol, &name, &a.out)?;
     if a.simulate {
-        match crate::demo::simulate(&sol) {
+        match optimize::replay::simulate(&sol) {
             Ok(c) => {
                 println!(
                     "simulated open loop: joints within {:.4} rad of the collocated cycle, base height {:+.4} m after one cycle; largest Floquet multiplier {}",

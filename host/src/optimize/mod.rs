@@ -22,6 +22,7 @@ pub mod guess;
 pub mod ipopt;
 pub mod output;
 pub mod problem;
+pub mod replay;
 pub mod setup;
 pub mod solver;
 pub mod stability;
