@@ -99,8 +99,16 @@ where
                 for (o, t) in tau.iter_mut().zip(out.tau.iter()) {
                     *o = *t;
                 }
-                let mode = out.mode;
-                let reply = TorqueFrame { step: ctl.stats().steps, mode, tau, instructions: dt.saturating_mul(instructions_per_clock) };
+                let (mode, cycles, phase, approaching) = (out.mode, out.cycles, out.phase, out.approaching);
+                let reply = TorqueFrame {
+                    step: ctl.stats().steps,
+                    mode,
+                    tau,
+                    instructions: dt.saturating_mul(instructions_per_clock),
+                    cycles,
+                    phase,
+                    approaching,
+                };
                 // the link's answers and telemetry of this step go out first:
                 // the host reads them when the torque frame has arrived
                 while let Some(k) = serial.transmit(link, frame) {

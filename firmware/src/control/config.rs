@@ -47,9 +47,17 @@ pub struct ControlConfig {
     /// Relative Tikhonov regularization of the contact-force solve (times the
     /// largest diagonal entry of `J_baseᵀ J_base`).
     pub force_regularization: f32,
-    /// Track entered from Hold: the reference blends from the held posture
-    /// to the table over this time, s (0: jump to the table's first sample).
-    pub track_blend_s: f32,
+    /// Track entered from Hold: before the gait clock runs, the joints
+    /// approach the table's first sample from the held posture with a peak
+    /// speed of at most this fraction of each joint's speed limit
+    /// (dimensionless; 0: jump to the table's first sample). See
+    /// [`super::approach`].
+    pub approach_speed: f32,
+    /// The shortest move of the approach (when the postures differ), s.
+    pub approach_min_s: f32,
+    /// Track entered from Hold: the gait clock's spin-up from rest to full
+    /// pace after the move, s (0: full pace at once).
+    pub spin_up_s: f32,
     /// Damping mode: `τ = −d q̇`, N·m·s/rad.
     pub damping: f32,
     /// Actuator characteristic lines (eq. 9), per actuated joint.
@@ -114,7 +122,9 @@ impl ControlConfig {
             base_kp: 100.0,
             base_kd: 20.0,
             force_regularization: 1e-4,
-            track_blend_s: 0.1,
+            approach_speed: 0.5,
+            approach_min_s: 0.2,
+            spin_up_s: 0.0,
             damping: DEFAULT_KD,
             actuators,
             tilt_max: 0.7,

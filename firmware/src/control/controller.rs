@@ -1,5 +1,6 @@
 //! The control loop: one [`Controller::step`] per control period.
 
+use super::approach::{self, Approach};
 use super::computed_torque::{computed_torque, contact_points};
 use super::config::{joint_limits, ControlConfig, Law};
 use super::contact_forces::{ContactForces, FootPoint};
@@ -100,6 +101,9 @@ pub struct StepOutput {
     pub phase: f32,
     /// Completed gait cycles of the active table.
     pub cycles: u32,
+    /// The approach to the table's first sample after a Start from Hold is
+    /// running (the gait clock waits at phase 0; see [`super::approach`]).
+    pub approaching: bool,
 }
 
 impl StepOutput {
@@ -120,6 +124,7 @@ impl StepOutput {
             activated: None,
             phase: 0.0,
             cycles: 0,
+            approaching: false,
         }
     }
 }
@@ -148,13 +153,10 @@ pub struct Controller<const NB: usize, const NV: usize> {
     at_boundary: bool,
     hold_q: [f32; MAX_JOINTS],
     hold_contacts: u8,
-    /// Entry blend: `q_hold − q_table(0)` per joint, decaying over
-    /// `ControlConfig::track_blend_s` after a Start from Hold.
-    blend: [f32; MAX_JOINTS],
-    /// The blend offset is still to be taken (first Track step after Hold).
-    blend_pending: bool,
-    /// A blend is running.
-    blending: bool,
+    /// A Start from Hold: the approach is planned at the first Track step.
+    approach_pending: bool,
+    /// The running approach to the table's first sample.
+    approach: Option<Approach>,
     fall: FallDetector,
     bad_steps: u16,
     out: StepOutput,
@@ -202,9 +204,8 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             at_boundary: true,
             hold_q: [0.0; MAX_JOINTS],
             hold_contacts: 0,
-            blend: [0.0; MAX_JOINTS],
-            blend_pending: false,
-            blending: false,
+            approach_pending: false,
+            approach: None,
             fall: FallDetector::default(),
             bad_steps: 0,
             out: StepOutput::new(nj),
@@ -285,8 +286,8 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 self.clock.reset();
                 self.interp.reset();
                 self.fall.reset();
-                self.blend_pending = t.from == ControlMode::Hold && self.config.track_blend_s > 0.0;
-                self.blending = false;
+                self.approach_pending = t.from == ControlMode::Hold && (self.config.approach_speed > 0.0 || self.config.spin_up_s > 0.0);
+                self.approach = None;
             }
             _ => {}
         }
@@ -371,9 +372,11 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         }
 
         // 5. the gait clock; a wrap is the next step's boundary
+        let approaching = self.mode == ControlMode::Track && self.approach.is_some();
         if self.mode == ControlMode::Track {
             let (period, repeats) = link.active_table().map_or((0.0, false), |t| (t.header.period, t.header.repeats));
-            match self.clock.advance(self.config.dt_us(), period, repeats) {
+            let dt_us = self.advance_approach();
+            match self.clock.advance(dt_us, period, repeats) {
                 Advance::Within => {}
                 Advance::Wrapped => self.at_boundary = true,
                 Advance::Ended => {
@@ -389,6 +392,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         self.out.fault = self.fault;
         self.out.phase = self.clock.phase();
         self.out.cycles = self.clock.cycles();
+        self.out.approaching = approaching;
         let every = self.config.telemetry_every.max(1);
         if self.stats.steps.is_multiple_of(every) || !self.out.transitions.is_empty() {
             let n = self.nj;
@@ -436,35 +440,32 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         }
     }
 
-    /// The entry blend after a Start from Hold: the reference starts at the
-    /// held posture and reaches the table's over `track_blend_s` (a quintic
-    /// smoothstep of the offset, so `q`, `q̇`, `q̈` are continuous), instead of
-    /// jumping to the table's first sample. A jump of a few centirad on a
-    /// light leg drives it beyond its speed limit under PD (ω ≈ 430 rad/s on
-    /// the quadruped's shank).
-    fn blend_reference(&mut self, r: &mut Reference) {
-        if self.blend_pending {
-            self.blend_pending = false;
-            self.blending = true;
-            for (b, (h, q)) in self.blend.iter_mut().zip(self.hold_q.iter().zip(r.q.iter())).take(r.n) {
-                *b = h - q;
-            }
+    /// Moves a running approach on by one period; returns how far the gait
+    /// clock moves in it, µs (the period times the approach's pace).
+    fn advance_approach(&mut self) -> u32 {
+        let dt = self.config.dt_us();
+        let Some(a) = self.approach.as_mut() else {
+            return dt;
+        };
+        let (rate, _) = a.rate();
+        a.advance(dt as f32 * 1e-6);
+        if a.done() {
+            self.approach = None;
         }
-        let tb = self.config.track_blend_s;
-        let elapsed = self.clock.phase();
-        if !self.blending || self.clock.cycles() > 0 || elapsed >= tb {
-            self.blending = false;
-            return;
+        (dt as f32 * rate.clamp(0.0, 1.0) + 0.5) as u32
+    }
+
+    /// After a Start from Hold the reference `r` (the table at phase 0) is
+    /// replaced by the approach to it (see [`super::approach`]).
+    fn approach_reference(&mut self, r: &mut Reference) {
+        if self.approach_pending {
+            self.approach_pending = false;
+            let c = &self.config;
+            let d = if c.approach_speed > 0.0 { approach::move_duration(&self.hold_q, r, &c.actuators, c.approach_speed, c.approach_min_s) } else { 0.0 };
+            self.approach = Some(Approach::new(&self.hold_q, self.hold_contacts, r, d, c.spin_up_s));
         }
-        let x = elapsed / tb;
-        // w = 1 − (10x³ − 15x⁴ + 6x⁵)
-        let w = 1.0 - x * x * x * (10.0 + x * (-15.0 + 6.0 * x));
-        let dw = -30.0 * x * x * (1.0 - x) * (1.0 - x) / tb;
-        let ddw = -60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (tb * tb);
-        for (((q, qd), qdd), b) in r.q.iter_mut().zip(r.qd.iter_mut()).zip(r.qdd.iter_mut()).zip(self.blend.iter()).take(r.n) {
-            *q += w * b;
-            *qd += dw * b;
-            *qdd += ddw * b;
+        if let Some(a) = &self.approach {
+            a.reference(r);
         }
     }
 
@@ -478,7 +479,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             if !self.interp.sample(table, self.clock.phase(), &self.config.kp, &self.config.kd, &mut r) || r.n != n {
                 return Err(TransitionCause::Internal);
             }
-            self.blend_reference(&mut r);
+            self.approach_reference(&mut r);
             r
         };
         if let Some(c) = m.contacts {

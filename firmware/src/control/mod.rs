@@ -50,6 +50,7 @@
 //! is the wire's own [`TransitionCause`](strider_shared::msg::TransitionCause);
 //! [`CauseExt`] gives its fault code.
 
+pub mod approach;
 pub mod base;
 pub mod computed_torque;
 pub mod config;

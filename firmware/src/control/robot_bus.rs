@@ -11,7 +11,7 @@
 //! | frame | bytes |
 //! |---|---|
 //! | state, host → board | `b'S'`, `t_us: u64`, `q: [f32; NV]`, `v: [f32; NV]`, `contacts: u8` (0xFF: none), CRC-32 |
-//! | torques, board → host | `b'T'`, `step: u32`, `mode: u8` ([`ControlMode`] index), `tau: [f32; NJ]`, `instructions: u32`, CRC-32 |
+//! | torques, board → host | `b'T'`, `step: u32`, `mode: u8` ([`ControlMode`] index), `tau: [f32; NJ]`, `instructions: u32`, `cycles: u32`, `phase: f32`, `approaching: u8` (0 or 1), CRC-32 |
 
 use super::measurement::Measurement;
 use super::mode::ControlMode;
@@ -23,7 +23,7 @@ pub const fn state_len(nv: usize) -> usize {
 }
 /// Bytes of a torque frame for `nj` joints before COBS.
 pub const fn torque_len(nj: usize) -> usize {
-    1 + 4 + 1 + 4 * nj + 4 + 4
+    1 + 4 + 1 + 4 * nj + 4 + 4 + 4 + 1 + 4
 }
 
 /// What the board sends back after a step.
@@ -37,6 +37,12 @@ pub struct TorqueFrame<const NJ: usize> {
     pub tau: [f32; NJ],
     /// Instructions the step took (0 where not measured).
     pub instructions: u32,
+    /// Completed cycles of the gait clock.
+    pub cycles: u32,
+    /// Gait clock phase, s.
+    pub phase: f32,
+    /// The approach to the table's first sample runs (the clock waits).
+    pub approaching: bool,
 }
 
 /// Why a frame was not accepted.
@@ -156,6 +162,9 @@ pub fn encode_torques<const NJ: usize>(t: &TorqueFrame<NJ>, out: &mut [u8]) -> R
         w.put(&x.to_le_bytes())?;
     }
     w.put(&t.instructions.to_le_bytes())?;
+    w.put(&t.cycles.to_le_bytes())?;
+    w.put(&t.phase.to_le_bytes())?;
+    w.put(&[u8::from(t.approaching)])?;
     w.finish()
 }
 
@@ -170,5 +179,32 @@ pub fn decode_torques<const NJ: usize>(bytes: &[u8]) -> Result<TorqueFrame<NJ>, 
         *x = r.f32()?;
     }
     let instructions = u32::from_le_bytes(r.take()?);
-    Ok(TorqueFrame { step, mode: mode_of(mc)?, tau, instructions })
+    let cycles = u32::from_le_bytes(r.take()?);
+    let phase = r.f32()?;
+    let approaching = match r.take::<1>()? {
+        [0] => false,
+        [1] => true,
+        _ => return Err(BusError::Malformed),
+    };
+    Ok(TorqueFrame { step, mode: mode_of(mc)?, tau, instructions, cycles, phase, approaching })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn torque_frame_round_trips_and_rejects_damage() {
+        let t = TorqueFrame::<3> { step: 7, mode: ControlMode::Track, tau: [0.5, -1.0, 2.0], instructions: 31_000, cycles: 4, phase: 0.25, approaching: true };
+        let mut raw = [0u8; torque_len(3)];
+        let n = encode_torques(&t, &mut raw).unwrap();
+        assert_eq!(n, torque_len(3));
+        assert_eq!(decode_torques::<3>(&raw).unwrap(), t);
+        let mut bad = raw;
+        bad[5] ^= 1;
+        assert_eq!(decode_torques::<3>(&bad), Err(BusError::Crc));
+        assert_eq!(decode_torques::<3>(raw.get(..n - 1).unwrap()), Err(BusError::Malformed));
+        let mut short = [0u8; 8];
+        assert_eq!(encode_torques(&t, &mut short), Err(BusError::TooShort));
+    }
 }

@@ -219,7 +219,7 @@ fn robot_bus_frames_round_trip() {
     buf[10] ^= 1;
     assert_eq!(decode_state::<{ quadruped::NV }>(&buf), Err(BusError::Crc));
     assert_eq!(decode_state::<{ quadruped::NV }>(&buf[..20]), Err(BusError::Malformed));
-    let t = TorqueFrame::<12> { step: 7, mode: ControlMode::Track, tau: [0.25; 12], instructions: 30_640 };
+    let t = TorqueFrame::<12> { step: 7, mode: ControlMode::Track, tau: [0.25; 12], instructions: 30_640, cycles: 2, phase: 0.125, approaching: false };
     let mut tb = [0u8; torque_len(12)];
     encode_torques(&t, &mut tb).unwrap();
     assert_eq!(decode_torques::<12>(&tb), Ok(t));

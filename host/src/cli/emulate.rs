@@ -59,6 +59,10 @@ pub struct EmulateArgs {
     /// Give the controller the simulated foot contacts instead of the table's.
     #[arg(long)]
     pub measured_contacts: bool,
+    /// Stand the robot in the default stand before Start, not in the table's
+    /// first posture.
+    #[arg(long)]
+    pub default_stance: bool,
     /// Processor in the loop: the board firmware (firmware/board) in
     /// qemu-system-arm (mps2-an500, -icount shift=0) instead of the firmware
     /// built for the host; the report adds the board's instructions per step.
@@ -94,6 +98,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         delay_steps: a.delay,
         seed: a.seed,
         measured_contacts: a.measured_contacts,
+        stand_in_table: !a.default_stance,
         kd: if a.firmware_gains { None } else { Some(a.kd) },
         ..EmulateOptions::default()
     };

@@ -23,6 +23,7 @@
 //! in QEMU, on the same plant, medium and scenario ([`run_with`]).
 
 pub mod pil;
+pub mod stance;
 pub mod trot_table;
 
 use std::cell::RefCell;
@@ -30,9 +31,11 @@ use std::collections::VecDeque;
 use std::rc::Rc;
 use std::time::Duration;
 
+use anyhow::Context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use strider_firmware::control::approach::MAX_APPROACH_S;
 use strider_firmware::control::base::bryant_base_from_quaternion;
 use strider_firmware::control::mode::ControlMode;
 use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_config, ControlConfig, Law, Measurement, QuadrupedController};
@@ -62,7 +65,8 @@ pub const PERIOD_US: u64 = 1000;
 pub struct EmulateOptions {
     /// Torque law.
     pub law: Law,
-    /// Gait cycles to track after `Start`.
+    /// Gait cycles to track after `Start` and the approach to the table's
+    /// first sample (`control::approach`).
     pub cycles: u32,
     /// Standing time (Hold) before the upload starts, s.
     pub stand_s: f64,
@@ -84,12 +88,18 @@ pub struct EmulateOptions {
     pub watchdog: Duration,
     /// Host heartbeat interval.
     pub heartbeat: Duration,
-    /// Cut the link (drop every frame, both ways) this long after `Start`.
+    /// Cut the link (drop every frame, both ways) this long after the gait
+    /// clock starts (`Start`, then the approach).
     pub cut_after_start: Option<Duration>,
-    /// Replace one measured joint angle by NaN this long after `Start`.
+    /// Replace one measured joint angle by NaN this long after the gait
+    /// clock starts.
     pub nan_after_start: Option<Duration>,
     /// Do not upload or start: only hold the standing pose for `stand_s`.
     pub stand_only: bool,
+    /// Stand the robot in the table's first posture ([`stance::stand_in`])
+    /// instead of the default stand; the firmware holds that posture until
+    /// `Start`.
+    pub stand_in_table: bool,
     /// Joint PD derivative gain and damping-mode coefficient (N·m·s/rad) the
     /// firmware is configured with; `None`: the firmware's defaults
     /// (`control::config::DEFAULT_KD`, 0.02 for both, stable at 1 kHz on the
@@ -102,7 +112,8 @@ pub struct EmulateOptions {
     /// monitors), e.g. for a test of one setting.
     pub configure: Option<fn(&mut ControlConfig)>,
     /// Upload a second table (wire form, unchecked by the host: a table the
-    /// firmware must refuse can be sent) this long after `Start`, while
+    /// firmware must refuse can be sent) this long after the gait clock
+    /// starts, while
     /// tracking; the result is [`EmulateReport::second_upload`].
     pub second_upload: Option<(Duration, TableHeader, Vec<Sample>)>,
 }
@@ -118,6 +129,7 @@ impl Default for EmulateOptions {
             law: Law::ComputedTorque,
             cycles: 5,
             stand_s: 0.1,
+            stand_in_table: true,
             loss: 0.0,
             corrupt: 0.0,
             seed: 1,
@@ -188,8 +200,13 @@ pub struct EmulateReport {
     pub cycles_completed: u32,
     /// Control steps run in Track.
     pub track_steps: u64,
+    /// The posture the robot stood in before `Start`.
+    pub stance: String,
     /// Control time of `Start`, s.
     pub start_s: Option<f64>,
+    /// Control time the gait clock started (the end of the approach to the
+    /// table's first sample), s; distance and tracking are counted from it.
+    pub gait_start_s: Option<f64>,
     /// Control time of the end, s.
     pub end_s: f64,
     /// Mode at the end.
@@ -279,6 +296,8 @@ pub struct StepRecord {
     pub cycles: u32,
     /// Instructions the step took on the target (processor in the loop).
     pub instructions: Option<u32>,
+    /// The approach to the table's first sample runs (the gait clock waits).
+    pub approaching: bool,
     /// Planned contacts and gait phase (s), for `STRIDER_EMULATE_TRACE`.
     pub trace: Option<(u8, f32)>,
 }
@@ -350,6 +369,7 @@ impl Firmware for Sil {
             tracking_error: std::array::from_fn(|j| out.tracking_error.get(j).copied().unwrap_or(0.0)),
             s_h: out.s_h,
             cycles: out.cycles,
+            approaching: out.approaching,
             instructions: None,
             trace: Some((out.reference.contacts, out.phase)),
         })
@@ -398,7 +418,9 @@ pub struct Log {
     pub damp_at: Vec<(f64, String)>,
     /// Start time.
     pub start_s: Option<f64>,
-    /// Torso x at start.
+    /// Time the gait clock started.
+    pub gait_start_s: Option<f64>,
+    /// Torso x when the gait clock started.
     pub start_x: f64,
     /// Fall.
     pub fell: Option<String>,
@@ -536,10 +558,15 @@ impl<F: Firmware> Device<F> {
             }
             if tr.to == "Track" && tr.cause == "Start" {
                 self.log.start_s = Some(t_s);
-                self.log.start_x = self.sim.q().first().copied().unwrap_or(0.0);
+                self.log.gait_start_s = None;
             }
         }
-        if out.mode == ControlMode::Track {
+        let gait = out.mode == ControlMode::Track && !out.approaching;
+        if gait && self.log.start_s.is_some() && self.log.gait_start_s.is_none() {
+            self.log.gait_start_s = Some(t_s);
+            self.log.start_x = self.sim.q().first().copied().unwrap_or(0.0);
+        }
+        if gait {
             self.log.track_steps += 1;
             for j in 0..NJ {
                 let e = out.tracking_error.get(j).copied().unwrap_or(0.0) as f64;
@@ -556,7 +583,8 @@ impl<F: Firmware> Device<F> {
         if self.steps % 25 == 0 && std::env::var("STRIDER_EMULATE_TRACE").is_ok() {
             let c: String = self.sim.contacts().iter().map(|c| match c.mode { crate::sim::ContactMode::Free => '-', crate::sim::ContactMode::Stick => 'S', _ => '~' }).collect();
             let (planned, phase) = out.trace.unwrap_or((0, f32::NAN));
-            eprintln!("t {t_s:.3} x {:.4} z {:.4} contacts {c} planned {planned:04b} phase {phase:.3}", self.sim.q()[0], self.sim.q()[2]);
+            let fz: Vec<String> = self.sim.contacts().iter().map(|c| format!("{:.2}", c.force[2])).collect();
+            eprintln!("t {t_s:.3} x {:.4} z {:.4} contacts {c} planned {planned:04b} phase {phase:.3} fz [{}] tau {:?}", self.sim.q()[0], self.sim.q()[2], fz.join(" "), out.tau.map(|t| (t * 1e3).round() / 1e3));
         }
         {
             let mut tau = self.tau.borrow_mut();
@@ -665,6 +693,25 @@ pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<E
 pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOptions) -> anyhow::Result<EmulateReport> {
     let mut rig = Rig::with_firmware(fw, opts)?;
     let sim = rig.sim.clone();
+    let mut stance = "default".to_string();
+    if let (Some(table), true, false) = (table, opts.stand_in_table, opts.stand_only) {
+        let first = table.samples.first().context("the table has no samples")?;
+        let joints: Vec<f64> = first.q.iter().map(|x| f64::from(*x)).collect();
+        let spread = sim
+            .with_device(|d| -> anyhow::Result<f64> {
+                let (q, spread) = stance::stand_in(d.sim.model(), &joints)?;
+                if spread <= stance::MAX_FOOT_SPREAD {
+                    d.sim.set_state(0.0, &q, &[0.0; NV])?;
+                }
+                Ok(spread)
+            })
+            .context("standing the robot in the table's first posture")?;
+        stance = if spread <= stance::MAX_FOOT_SPREAD {
+            format!("the table's first posture (feet within {:.1} mm of the ground)", spread * 1e3)
+        } else {
+            format!("default (the table's first posture has a foot {:.1} mm above the others)", spread * 1e3)
+        };
+    }
     let uopts = UploadOptions { timeout: Duration::from_millis(100), max_retries: 20, keepalive: Duration::from_millis(5), ..UploadOptions::default() };
     let mut session = Session::new(&mut rig.transport);
     // the firmware's first step is at t = 0: hold the standing posture
@@ -696,10 +743,26 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         // (in Hold every step is a boundary): let a few periods pass
         beat(&mut session, &mut counter, Duration::from_millis(5))?;
         session.request(Stage::Request("Start"), HostMsg::Start, &uopts)?;
+        // the approach to the table's first sample: the gait clock waits
+        // (the link acknowledges Start before the controller's next step
+        // takes it: allow a few periods for Track to begin)
+        let asked = session.transport().now();
+        let approach_end = asked + Duration::from_secs_f64(2.0 * f64::from(MAX_APPROACH_S) + 0.05);
+        while session.transport().now() < approach_end {
+            let (started, mode) = sim.with_device(|d| (d.log.gait_start_s.is_some(), d.log.mode));
+            let waiting = mode == Some(ControlMode::Track) || (mode == Some(ControlMode::Hold) && session.transport().now() < asked + Duration::from_millis(20));
+            if started || !waiting {
+                break;
+            }
+            beat(&mut session, &mut counter, opts.heartbeat.min(Duration::from_millis(5)))?;
+        }
         let period = table.period as f64;
-        let run_for = Duration::from_secs_f64(period * opts.cycles as f64);
+        // the clock wraps at the step after the last one of a cycle
+        let run_for = Duration::from_secs_f64(period * opts.cycles as f64) + Duration::from_micros(2 * PERIOD_US);
         planned = planned_distance_per_cycle(table) * opts.cycles as f64;
-        let start = session.transport().now();
+        // timed from the gait's start (the first step after the approach),
+        // which the device logged
+        let start = sim.with_device(|d| d.log.gait_start_s).map_or_else(|| session.transport().now(), Duration::from_secs_f64);
         let end = start + run_for;
         if let Some(n) = opts.nan_after_start {
             let at = (start + n).as_micros() as u64 / PERIOD_US;
@@ -707,21 +770,27 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         }
         match opts.cut_after_start {
             Some(c) if c < run_for => {
-                beat(&mut session, &mut counter, c)?;
+                let d = (start + c).saturating_sub(session.transport().now());
+                beat(&mut session, &mut counter, d)?;
                 let cut = FaultConfig { drop: 1.0, ..FaultConfig::NONE };
                 sim.reconfigure_faults(cut, cut);
-                beat(&mut session, &mut counter, run_for - c)?;
+                let d = end.saturating_sub(session.transport().now());
+                beat(&mut session, &mut counter, d)?;
             }
             _ => match &opts.second_upload {
                 Some((after, header, samples)) if *after < run_for => {
-                    beat(&mut session, &mut counter, *after)?;
+                    let d = (start + *after).saturating_sub(session.transport().now());
+                    beat(&mut session, &mut counter, d)?;
                     let t0 = session.transport().now();
                     let r = session.upload(header, samples, &uopts, &mut |_, _| {});
                     second = Some(r.map(|_| t0.as_secs_f64()).map_err(|e| e.to_string()));
                     let left = end.saturating_sub(session.transport().now());
                     beat(&mut session, &mut counter, left)?;
                 }
-                _ => beat(&mut session, &mut counter, run_for)?,
+                _ => {
+                    let d = end.saturating_sub(session.transport().now());
+                    beat(&mut session, &mut counter, d)?
+                }
             },
         }
     }
@@ -741,7 +810,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         EmulateReport {
             fell: l.fell.is_some(),
             fall_reason: l.fell.clone(),
-            distance_m: if l.start_s.is_some() { q.first().copied().unwrap_or(0.0) - l.start_x } else { 0.0 },
+            distance_m: if l.gait_start_s.is_some() { q.first().copied().unwrap_or(0.0) - l.start_x } else { 0.0 },
             planned_distance_m: planned,
             tracking_rms_rad: rms,
             tracking_max_rad: l.max_abs.to_vec(),
@@ -755,6 +824,8 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             cycles_completed: l.cycles,
             track_steps: l.track_steps,
             start_s: l.start_s,
+            stance: stance.clone(),
+            gait_start_s: l.gait_start_s,
             end_s: d.steps as f64 * PERIOD_US as f64 * 1e-6,
             final_mode: l.mode.map_or("Idle".into(), |m| format!("{m:?}")),
             final_height_m: q.get(2).copied().unwrap_or(0.0),

@@ -32,7 +32,8 @@
 //! by more than one (two transitions in one step, or records that did not
 //! reach the emulator), only the latest is known: the others are counted in
 //! [`EmulateReport::missed_transitions`](super::EmulateReport), not guessed.
-//! Completed cycles are counted from the Track steps and the table's period.
+//! Completed cycles, the gait phase and the approach flag come in each
+//! torque frame of the robot bus.
 
 use std::cell::RefCell;
 use std::collections::VecDeque;
@@ -261,16 +262,13 @@ pub struct Pil {
     /// The `transitions` counter of the last telemetry record read (the
     /// board's controller starts afresh, at 0, in lock-step).
     transitions_seen: u32,
-    mode: ControlMode,
     telemetry_every: u32,
-    period_us: u64,
-    track_steps: u64,
     failed: Rc<RefCell<Option<String>>>,
 }
 
 impl Pil {
-    /// Starts the board in QEMU. `period` (s) is the table's, for the cycle count.
-    pub fn start(o: &PilOptions, period: Option<f32>) -> anyhow::Result<Self> {
+    /// Starts the board in QEMU.
+    pub fn start(o: &PilOptions) -> anyhow::Result<Self> {
         let model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
         let telemetry_every = ControlConfig::for_model(&model).telemetry_every.max(1);
         Ok(Pil {
@@ -284,10 +282,7 @@ impl Pil {
             out: VecDeque::new(),
             telemetry: VecDeque::new(),
             transitions_seen: 0,
-            mode: ControlMode::Idle,
             telemetry_every,
-            period_us: period.map_or(0, |p| (f64::from(p) * 1e6).round() as u64),
-            track_steps: 0,
             failed: Rc::default(),
         })
     }
@@ -447,18 +442,10 @@ impl Firmware for Pil {
         let moved = t.transitions != self.transitions_seen;
         let (latest, missed_transitions) = transitions_since(self.transitions_seen, &t);
         self.transitions_seen = t.transitions;
-        if tq.mode != self.mode && tq.mode == ControlMode::Track {
-            self.track_steps = 0;
-        }
         // the records the firmware's configured rate sends reach the host
         if tq.step.is_multiple_of(self.telemetry_every) || moved {
             self.out.push_back(raw);
         }
-        self.mode = tq.mode;
-        if tq.mode == ControlMode::Track {
-            self.track_steps += 1;
-        }
-        let cycles = if self.period_us > 0 { (self.track_steps * super::PERIOD_US / self.period_us) as u32 } else { 0 };
         let scored = matches!(tq.mode, ControlMode::Hold | ControlMode::Track);
         Ok(StepRecord {
             tau: tq.tau,
@@ -467,7 +454,8 @@ impl Firmware for Pil {
             missed_transitions,
             tracking_error: std::array::from_fn(|j| if scored { t.tracking_error.get(j).copied().unwrap_or(0.0) } else { 0.0 }),
             s_h: t.stability_index.is_finite().then_some(t.stability_index),
-            cycles,
+            cycles: tq.cycles,
+            approaching: tq.approaching,
             instructions: Some(tq.instructions),
             trace: None,
         })
@@ -495,7 +483,7 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
 pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions, o: &PilOptions) -> anyhow::Result<EmulateReport> {
     check(opts)?;
     let opts = EmulateOptions { watchdog: BOARD_WATCHDOG, ..opts.clone() };
-    let pil = Pil::start(o, table.map(|t| t.period))?;
+    let pil = Pil::start(o)?;
     let failed = pil.failed.clone();
     // a board that stopped answering shows as a host-side timeout: say why
     run_with(pil, table, &opts).map_err(|e| match failed.borrow().clone() {

@@ -44,6 +44,27 @@ pub struct TrotParams {
     /// Feed-forward torques from the inverse dynamics of the planned motion
     /// ([`feed_forward`]); `false`: zero.
     pub feed_forward: bool,
+    /// All four feet stay down the whole period (no swing: a standing table,
+    /// with `stride` and `clearance` unused); with `bob` the torso moves up
+    /// and down on them.
+    pub stand: bool,
+    /// Vertical torso oscillation of a standing table, amplitude (m): the
+    /// hips at `height + bob · sin(2π t / period)`.
+    pub bob: f64,
+}
+
+impl TrotParams {
+    /// A standing table: four feet down, the torso bobbing by `bob` m at
+    /// `period` s (a motion the feet allow: every leg only changes length).
+    pub fn standing(bob: f64, period: f64) -> Self {
+        TrotParams { stand: true, bob, period, stride: 0.0, clearance: 0.0, ..TrotParams::default() }
+    }
+
+    /// The hip height at time `t`, m, and its rate, m/s.
+    fn hip_height(&self, t: f64) -> (f64, f64) {
+        let w = 2.0 * std::f64::consts::PI / self.period;
+        (self.height + self.bob * (w * t).sin(), self.bob * w * (w * t).cos())
+    }
 }
 
 impl Default for TrotParams {
@@ -56,6 +77,8 @@ impl Default for TrotParams {
             height: STANDING_HEIGHT,
             foot_x: 0.0,
             feed_forward: true,
+            stand: false,
+            bob: 0.0,
         }
     }
 }
@@ -87,7 +110,7 @@ pub fn foot_path(p: &TrotParams, s: f64) -> (f64, f64, bool) {
 pub fn joint_angles(p: &TrotParams, t: f64) -> [f64; 12] {
     let mut q = [0.0; 12];
     for (k, leg) in legs().iter().enumerate() {
-        let (x, z, _) = foot_path(p, t / p.period + PHASE_OFFSET[k]);
+        let (x, z) = if p.stand { (p.foot_x, -p.hip_height(t).0) } else { let (x, z, _) = foot_path(p, t / p.period + PHASE_OFFSET[k]); (x, z) };
         let r = (x * x + z * z).sqrt();
         let (hip0, knee) = leg_below_hip(leg, r).unwrap_or((0.0, 0.0));
         // rotating the hip by β about y moves a foot below it to x = −r sin β
@@ -100,6 +123,9 @@ pub fn joint_angles(p: &TrotParams, t: f64) -> [f64; 12] {
 
 /// Planned contacts at time `t` in the period (bit `k`: foot `k`).
 pub fn contacts(p: &TrotParams, t: f64) -> u8 {
+    if p.stand {
+        return 0b1111;
+    }
     (0..4).filter(|k| foot_path(p, t / p.period + PHASE_OFFSET[*k]).2).fold(0u8, |a, k| a | (1 << k))
 }
 
@@ -124,9 +150,11 @@ pub fn feed_forward(p: &TrotParams, t: f64) -> [f64; 12] {
     r.contacts = contacts(p, t);
     let mut q = [0.0f32; quadruped::NV];
     let mut v = [0.0f32; quadruped::NV];
+    let (z, zd) = p.hip_height(t);
     q[0] = (p.stride * t / p.period) as f32;
-    q[2] = p.height as f32;
+    q[2] = z as f32;
     v[0] = (p.stride / p.period) as f32;
+    v[2] = zd as f32;
     for j in 0..12 {
         r.q[j] = q0[j] as f32;
         r.qd[j] = ((qa[j] - qb[j]) / (2.0 * h)) as f32;
@@ -244,6 +272,20 @@ mod tests {
         for k in [5, 8] {
             assert!(ff[k].abs() < 0.2 * ff[2].abs().min(ff[11].abs()), "swing knee {k}: {} vs {:?}", ff[k], ff);
         }
+    }
+
+    #[test]
+    fn emulate_standing_table_keeps_four_feet_down_and_bobs() {
+        let p = TrotParams::standing(0.01, 1.0);
+        let t = trot_table(&p);
+        t.validate().expect("valid");
+        assert!(t.samples.iter().all(|s| s.contacts.iter().all(|c| *c)));
+        // a quarter period in, the hips are 1 cm higher: straighter knees
+        let (q0, q1) = (joint_angles(&p, 0.0), joint_angles(&p, 0.25));
+        for k in [2, 5, 8, 11] {
+            assert!(q1[k].abs() < q0[k].abs(), "knee {k}: {} vs {}", q1[k], q0[k]);
+        }
+        assert!((p.hip_height(0.25).0 - (p.height + 0.01)).abs() < 1e-12);
     }
 
     #[test]

@@ -205,6 +205,16 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         Ok(())
     }
 
+    /// Whether a foot in contact has a force event function at or below zero
+    /// at the current state (`self.g0`): a pulling normal force, or a
+    /// sticking force outside the friction cone.
+    fn contact_events_violated(&self) -> bool {
+        self.plant.modes.iter().enumerate().any(|(i, m)| {
+            let g = |k: usize| self.g0.get(2 * i + k).copied().unwrap_or(1.0);
+            m.in_contact() && (g(0) <= 0.0 || (m.mode == ContactMode::Stick && g(1) <= 0.0))
+        })
+    }
+
     fn update_positions(&mut self) {
         for (m, k) in self.plant.modes.iter_mut().zip(&self.kin) {
             m.position = k.p;
@@ -399,6 +409,14 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         self.sample_controller(false)?;
         if self.f0.is_none() {
             self.refresh()?;
+            // A new torque sample changes the contact forces at once: a held
+            // foot may pull, or leave its friction cone, already at the
+            // step's start. No event can cross zero inside the step then, so
+            // the modes are made consistent with the new forces first.
+            if self.contact_events_violated() {
+                self.resolve_modes()?;
+                self.refresh()?;
+            }
         }
         let end = self.step_end(t_stop);
         let cfg = self.plant.cfg.clone();
