@@ -13,9 +13,9 @@
 
 use super::crba::mass_matrix_from_composites;
 use super::kinematics::gravity_motion;
-use crate::model::{Data, Model, ModelError, NO_PARENT};
+use crate::model::{Data, Joint, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
-use crate::spatial::{Force, Motion};
+use crate::spatial::{Force, Mat3, Motion, Se3, Vec3};
 
 /// The first pass of the world-frame algorithms at configuration `q`
 /// (length `nq`, checked by the caller) and joint velocity `v` (length `nv`;
@@ -32,14 +32,77 @@ pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
 ) {
     for (i, b) in model.bodies.iter().enumerate() {
         let (iq, iv) = (b.idx_q, b.idx_v);
-        b.joint.calc(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], &mut data.joint[i]);
-        let li = b.placement.compose(&data.joint[i].m);
+        let js = &mut data.joint[i];
+        b.joint.calc(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], js);
+        let li = place_joint(&b.placement, &b.joint, &js.m);
         data.li_m_i[i] = li;
         let om = if b.parent == NO_PARENT { li } else { data.o_m_i[b.parent].compose(&li) };
         data.o_m_i[i] = om;
-        for k in 0..b.nv() {
-            data.o_s[iv + k] = om.act_motion(&data.joint[i].s[k]);
+        match b.joint.axis_index() {
+            // `ᵒS = [p × r; r]` with `r` the rotation's column of the axis
+            Some(k) => data.o_s[iv] = angular_column(&om, om.rot.col(k - 3)),
+            None => {
+                for k in 0..b.nv() {
+                    let s = &js.s[k];
+                    data.o_s[iv + k] = if subspace_column_is_linear(&b.joint, k) {
+                        Motion::new(om.rot.mul_vec(s.lin), Vec3::zeros())
+                    } else {
+                        angular_column(&om, om.rot.mul_vec(s.ang))
+                    };
+                }
+            }
         }
+    }
+}
+
+/// The joint frame's placement times the joint transform, `X_T · M_J`: for a
+/// revolute joint about a coordinate axis (`M_J` a pure rotation
+/// `R_k(θ)`, read from `m`) two columns of `R_T` rotate into each other and
+/// the translation is `X_T`'s; otherwise the general product.
+#[inline(always)]
+fn place_joint<T: Real>(placement: &Se3<T>, joint: &Joint<T>, m: &Se3<T>) -> Se3<T> {
+    let Some(k) = joint.axis_index() else {
+        return placement.compose(m);
+    };
+    // R_k(θ) maps e_a to c e_a + s e_b and e_b to −s e_a + c e_b, (a, b) the
+    // axes after k in cyclic order
+    let (a, bb) = match k {
+        3 => (1, 2),
+        4 => (2, 0),
+        _ => (0, 1),
+    };
+    let (c, s) = (m.rot.m[a][a], m.rot.m[bb][a]);
+    let (pa, pb) = (placement.rot.col(a), placement.rot.col(bb));
+    let mut cols = [placement.rot.col(0), placement.rot.col(1), placement.rot.col(2)];
+    cols[a] = pa.scale(c) + pb.scale(s);
+    cols[bb] = pb.scale(c) - pa.scale(s);
+    let [c0, c1, c2] = cols;
+    Se3::new(Mat3::from_cols(c0, c1, c2), placement.trans)
+}
+
+/// The world-frame motion `[p × w; w]` of a pure rotation about the world
+/// axis `w` through the origin `p` of the body frame `om` (a subspace column
+/// `[0; a]` with `w = R a`).
+#[inline(always)]
+fn angular_column<T: Real>(om: &Se3<T>, w: Vec3<T>) -> Motion<T> {
+    Motion::new(om.trans.cross(w), w)
+}
+
+/// Whether column `k` of the joint's motion subspace is a pure translation
+/// `[l; 0]` (otherwise it is a pure rotation `[0; a]`: every joint type's
+/// columns are one or the other).
+#[inline(always)]
+fn subspace_column_is_linear<T>(joint: &Joint<T>, k: usize) -> bool {
+    match joint {
+        Joint::Prismatic { .. } => true,
+        Joint::FreeFlyer | Joint::FreeFlyerBryant => k < 3,
+        Joint::Planar => k < 2,
+        Joint::RevoluteX
+        | Joint::RevoluteY
+        | Joint::RevoluteZ
+        | Joint::Revolute { .. }
+        | Joint::Universal { .. }
+        | Joint::Spherical => false,
     }
 }
 

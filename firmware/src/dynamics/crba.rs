@@ -40,6 +40,11 @@ pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: us
     data: &mut Data<T, NB, NV>,
 ) {
     let nvt = model.nv();
+    // the entries outside the subtrees are zero; the others are written
+    // below, both triangles at once
+    for row in data.m.iter_mut().take(nvt) {
+        row[..nvt].fill(T::zero());
+    }
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv, nvs) = (b.idx_v, b.nv(), b.nv_subtree);
         for c in iv..iv + nv {
@@ -47,20 +52,14 @@ pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: us
         }
         for r in iv..iv + nv {
             let s = data.o_s[r];
-            for c in iv..iv + nvs {
-                data.m[r][c] = s.dot(&data.f_crb[c]);
-            }
-            for c in iv + nvs..nvt {
-                data.m[r][c] = T::zero();
+            for c in r..iv + nvs {
+                let x = s.dot(&data.f_crb[c]);
+                data.m[r][c] = x;
+                data.m[c][r] = x;
             }
         }
         if b.parent != NO_PARENT {
             data.ycrb[b.parent] = data.ycrb[b.parent].add(&data.ycrb[i]);
-        }
-    }
-    for r in 0..nvt {
-        for c in 0..r {
-            data.m[r][c] = data.m[c][r];
         }
     }
 }

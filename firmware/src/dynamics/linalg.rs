@@ -43,6 +43,7 @@ pub fn cholesky<T: Real, const N: usize>(a: &mut [[T; N]; N], n: usize) -> Resul
 }
 
 /// Solve `L Lᵀ x = b` in place (`b` becomes `x`) with a factor from [`cholesky`].
+#[inline]
 pub fn cholesky_solve<T: Real, const N: usize>(l: &[[T; N]; N], n: usize, b: &mut [T]) {
     let n = n.min(N).min(b.len());
     for i in 0..n {

@@ -82,6 +82,23 @@ impl<T: Real> Default for JointState<T> {
     }
 }
 
+/// The rotation by `angle` about the unit `axis`: [`Mat3::rot_x`] (`y`, `z`)
+/// when the axis is a coordinate axis (the common case of a universal hip,
+/// whose entries then need no products), [`Mat3::axis_angle`] otherwise.
+#[inline(always)]
+fn axis_rotation<T: Real>(axis: Vec3<T>, angle: T) -> Mat3<T> {
+    let (o, z) = (T::one(), T::zero());
+    if axis == Vec3::new(o, z, z) {
+        Mat3::rot_x(angle)
+    } else if axis == Vec3::new(z, o, z) {
+        Mat3::rot_y(angle)
+    } else if axis == Vec3::new(z, z, o) {
+        Mat3::rot_z(angle)
+    } else {
+        Mat3::axis_angle(axis, angle)
+    }
+}
+
 #[inline(always)]
 fn at<T: Real>(x: &[T], k: usize) -> T {
     x.get(k).copied().unwrap_or_else(T::zero)
@@ -190,8 +207,8 @@ impl<T: Real> Joint<T> {
                 js.c = Motion::zeros();
             }
             Joint::Universal { axis1, axis2 } => {
-                let r1 = Mat3::axis_angle(axis1, at(q, 0));
-                let r2 = Mat3::axis_angle(axis2, at(q, 1));
+                let r1 = axis_rotation(axis1, at(q, 0));
+                let r2 = axis_rotation(axis2, at(q, 1));
                 js.m = Se3::new(r1.mul_mat(&r2), Vec3::zeros());
                 let a1c = r2.tr_mul_vec(axis1);
                 js.s[0] = Motion::new(Vec3::zeros(), a1c);
@@ -242,9 +259,12 @@ impl<T: Real> Joint<T> {
                 js.c = Motion::zeros();
             }
             Joint::FreeFlyerBryant => {
-                let (rx, ry, rz) = (Mat3::rot_x(at(q, 3)), Mat3::rot_y(at(q, 4)), Mat3::rot_z(at(q, 5)));
-                let ryz = ry.mul_mat(&rz);
-                let rot = rx.mul_mat(&ryz);
+                let ((sx, cx), (sy, cy), (sz, cz)) = (at(q, 3).sin_cos(), at(q, 4).sin_cos(), at(q, 5).sin_cos());
+                // Ry Rz and Rx (Ry Rz) in closed form (Rx mixes rows 1 and 2)
+                let ryz = Mat3 { m: [[cy * cz, -(cy * sz), sy], [sz, cz, z], [-(sy * cz), sy * sz, cy]] };
+                let (r1, r2) = (ryz.row(1), ryz.row(2));
+                let (a1, a2) = (r1.scale(cx) - r2.scale(sx), r1.scale(sx) + r2.scale(cx));
+                let rot = Mat3 { m: [ryz.m[0], [a1.x, a1.y, a1.z], [a2.x, a2.y, a2.z]] };
                 js.m = Se3::new(rot, Vec3::new(at(q, 0), at(q, 1), at(q, 2)));
                 // linear columns: Rᵀ e_k; angular columns: the three rotation axes
                 // seen from the child frame.
@@ -254,7 +274,7 @@ impl<T: Real> Joint<T> {
                     }
                 }
                 let c1 = ryz.row(0); // (Ry Rz)ᵀ e_x
-                let c2 = rz.row(1); // Rzᵀ e_y
+                let c2 = Vec3::new(sz, cz, z); // Rzᵀ e_y
                 let c3 = Vec3::unit(2);
                 js.s[3] = Motion::new(Vec3::zeros(), c1);
                 js.s[4] = Motion::new(Vec3::zeros(), c2);

@@ -43,7 +43,7 @@ impl<T: Real> Inertia<T> {
     /// `x` of this inertia's frame B in A.
     #[inline]
     pub fn transform_to_parent(&self, x: &Se3<T>) -> Self {
-        Inertia::new(self.mass, x.act_point(self.com), x.rot.congruence(&self.inertia_com))
+        Inertia::new(self.mass, x.act_point(self.com), x.rot.congruence_sym(&self.inertia_com))
     }
     /// The inertia of the union of two bodies (both in the same frame).
     ///

@@ -125,6 +125,23 @@ impl<T: Real> Mat3<T> {
     pub fn congruence(&self, s: &Self) -> Self {
         self.mul_mat(s).mul_mat(&self.transpose())
     }
+    /// `self · S · selfᵀ` for a symmetric `S` (only its lower triangle and
+    /// diagonal are read): the six distinct entries, mirrored, so the result
+    /// is exactly symmetric (45 products instead of the 54 of
+    /// [`Mat3::congruence`]).
+    #[inline]
+    pub fn congruence_sym(&self, s: &Self) -> Self {
+        let [[s00, _, _], [s10, s11, _], [s20, s21, s22]] = s.m;
+        let cols = [Vec3::new(s00, s10, s20), Vec3::new(s10, s11, s21), Vec3::new(s20, s21, s22)];
+        let [r0, r1, r2] = [self.row(0), self.row(1), self.row(2)];
+        // the rows of a = R S (S symmetric: its rows are its columns)
+        let a = |r: Vec3<T>| Vec3::new(r.dot(cols[0]), r.dot(cols[1]), r.dot(cols[2]));
+        let (a0, a1, a2) = (a(r0), a(r1), a(r2));
+        // (a Rᵀ)_ij = a_i · r_j, for i ≥ j
+        let (m00, m10, m11) = (a0.dot(r0), a1.dot(r0), a1.dot(r1));
+        let (m20, m21, m22) = (a2.dot(r0), a2.dot(r1), a2.dot(r2));
+        Mat3 { m: [[m00, m10, m20], [m10, m11, m21], [m20, m21, m22]] }
+    }
     /// `Rᵀ S R` for a rotation `R = self`.
     #[inline]
     pub fn congruence_tr(&self, s: &Self) -> Self {

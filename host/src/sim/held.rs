@@ -8,8 +8,8 @@
 //! world-frame twists and bias accelerations), the foot jacobians and drifts
 //! straight from the world-frame subspace columns (only the columns of the
 //! dofs that move each foot), the sparse `Lᵀ D L` factor of `M`
-//! ([`TreeFactor`]), `Yᵀ = L⁻ᵀ Jᵀ` and the Cholesky factor of the Delassus
-//! matrix `J M⁻¹ Jᵀ = Y D⁻¹ Yᵀ`, and the kinematics of every foot. A foot's
+//! ([`TreeFactor`]), `Yᵀ = L⁻ᵀ Jᵀ`, `Z = Y D⁻¹` and the Cholesky factor of
+//! the Delassus matrix `J M⁻¹ Jᵀ = Z Yᵀ`, and the kinematics of every foot. A foot's
 //! rows are nonzero only on the chain of dofs from the root to its body
 //! ([`TreeFactor::chain`]): they are kept compact along it, the rows of one
 //! foot are processed together, and a Delassus block of two feet runs over
@@ -30,17 +30,30 @@ use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::SimError;
 use super::mode_dynamics::{FootKin, NC};
 use super::tree_factor::TreeFactor;
-use strider_firmware::dynamics::linalg::cholesky_solve;
+use super::unrolled::{cholesky_lower, cholesky_solve, with_len};
 use strider_firmware::dynamics::{dynamics_terms, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
 use strider_firmware::spatial::{Mat3, Vec3};
 
+/// The most rows of one foot (a flat foot's wrench).
+const R_MAX: usize = 6;
+/// The most feet in contact: every foot has at least 3 rows.
+const NBLK: usize = NC / 3;
+
+/// One foot's rows of a matrix on its chain of dofs, by chain position:
+/// `[p][r]` is row `r` at the dof `chain[p]` (rows past the foot's count
+/// unused). A foot's rows stored column by column make every update along
+/// the chain a short vector operation across its rows.
+type ChainRows<const NV: usize> = [[f64; R_MAX]; NV];
+
 /// The prepared held-contact system of one state and contact mode.
 ///
 /// The rows of one foot are nonzero only on the chain of dofs that move it
-/// ([`TreeFactor::chain`]); `j`-, `y`-rows are kept compact along that chain
-/// (entry `p` at the dof of depth `p`), and two feet's chains share a prefix
-/// (the base dofs of a legged robot), over which their Delassus entries run.
+/// ([`TreeFactor::chain`]); its rows of `J`, `Y` and `Z` are kept compact
+/// along that chain ([`ChainRows`]: entry `p` at the dof of depth `p`), and
+/// two feet's chains share a prefix (the base dofs of a legged robot), over
+/// which their Delassus entries run. The short loops along a chain run with
+/// their length a constant ([`with_len!`]).
 #[derive(Clone, Debug)]
 pub struct HeldContacts<const NV: usize> {
     tf: TreeFactor<NV>,
@@ -54,15 +67,18 @@ pub struct HeldContacts<const NV: usize> {
     /// Constraint rows of the prepared state.
     k: usize,
     /// The rows of each foot in contact, in row order.
-    blocks: [Block; NC],
+    blocks: [Block; NBLK],
     nblk: usize,
-    /// Rows of `Y = J L⁻¹`, compact along the row's chain.
-    y: Box<[[f64; NV]; NC]>,
+    /// Per block: its rows of `J`, then of `Y = J L⁻¹`, along its chain.
+    y: Box<[ChainRows<NV>; NBLK]>,
+    /// Per block: its rows of `Z = Y D⁻¹` along its chain.
+    z: Box<[ChainRows<NV>; NBLK]>,
     /// `−γ − k_d J q̇ − k_p e` per row.
     base_rhs: [f64; NC],
     nle: [f64; NV],
     dinv: [f64; NV],
-    /// Cholesky factor of the Delassus matrix (lower triangle).
+    /// Cholesky factor of the Delassus matrix (lower triangle; the upper one
+    /// holds the Delassus blocks of the diagonal, unused).
     del: Box<[[f64; NC]; NC]>,
     /// The rotation of each foot frame (world axes of its columns).
     pub rot: Vec<Mat3<f64>>,
@@ -104,9 +120,10 @@ impl<const NV: usize> HeldContacts<NV> {
             common,
             nfeet: feet.len(),
             k: 0,
-            blocks: [Block::default(); NC],
+            blocks: [Block::default(); NBLK],
             nblk: 0,
-            y: Box::new([[0.0; NV]; NC]),
+            y: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
+            z: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
             base_rhs: [0.0; NC],
             nle: [0.0; NV],
             dinv: [0.0; NV],
@@ -157,6 +174,35 @@ impl<const NV: usize> HeldContacts<NV> {
         self.invalidate();
         let nv = model.nv();
         dynamics_terms(model, data, q, v)?;
+        let k = self.foot_rows(model, data, feet, modes, baumgarte)?;
+        self.k = k;
+        self.nle[..nv].copy_from_slice(&data.nle[..nv]);
+        self.tf.factor(&data.m)?;
+        for i in 0..nv {
+            self.dinv[i] = 1.0 / self.tf.d(i);
+        }
+        self.delassus();
+        cholesky_lower(&mut self.del, k)?;
+        self.key.extend_from_slice(q);
+        self.key.extend_from_slice(v);
+        self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
+        Ok(())
+    }
+
+    /// The kinematics of every foot ([`HeldContacts::kin`],
+    /// [`HeldContacts::rot`]) and, for each foot in contact, its rows of `J`
+    /// along its chain (into `y`), `−γ − k_d J q̇ − k_p e` and its block;
+    /// returns the number of rows. Reads the world-frame terms of
+    /// [`dynamics_terms`] in `data`.
+    #[inline(never)]
+    fn foot_rows<const NB: usize>(
+        &mut self,
+        model: &Model<f64, NB, NV>,
+        data: &Data<f64, NB, NV>,
+        feet: &[Foot],
+        modes: &[ContactState],
+        baumgarte: Option<Baumgarte>,
+    ) -> Result<usize, SimError> {
         let g = gravity_acceleration(model);
         let (kp, kd) = baumgarte.map(|b| (b.kp, b.kd)).unwrap_or((0.0, 0.0));
         self.kin.clear();
@@ -177,7 +223,8 @@ impl<const NV: usize> HeldContacts<NV> {
                 continue;
             }
             let rows = f.kind.rows();
-            if k + rows > NC {
+            let nblk = self.nblk;
+            if k + rows > NC || nblk >= NBLK {
                 return Err(SimError::Model(ModelError::TooManyContacts));
             }
             let last = self.last[fi];
@@ -186,193 +233,132 @@ impl<const NV: usize> HeldContacts<NV> {
             // the acceleration at q̈ = 0, gravity excluded (world frame)
             let oa = data.oa[body] - g;
             let e = p - Vec3::from_array(st.anchor);
-            let mut gamma = [0.0; 6];
-            let mut err = [0.0; 6];
-            let yk = &mut self.y[k..k + rows];
+            // γ, J q̇ (the foot's velocity, which J's rows applied to v give) and the position error
+            let (mut gamma, mut jv, mut err) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+            let yk = &mut self.y[nblk];
             match f.kind {
                 ContactKind::Point => {
                     // world-aligned rows at the foot point
-                    if let [y0, y1, y2] = yk {
-                        for (((a, b), c), &col) in y0.iter_mut().zip(y1.iter_mut()).zip(y2.iter_mut()).zip(ch) {
-                            let s = data.o_s[col];
-                            let l = s.lin + s.ang.cross(p);
-                            *a = l.x;
-                            *b = l.y;
-                            *c = l.z;
-                        }
+                    for (yp, &col) in yk.iter_mut().zip(ch) {
+                        let s = data.o_s[col];
+                        let l = s.lin + s.ang.cross(p);
+                        yp[..3].copy_from_slice(&l.to_array());
                     }
                     // classical acceleration of the foot point
                     let a = oa.lin + oa.ang.cross(p) + ov.ang.cross(vp);
                     gamma[..3].copy_from_slice(&a.to_array());
+                    jv[..3].copy_from_slice(&vp.to_array());
                     err[..3].copy_from_slice(&e.to_array());
                 }
                 ContactKind::Flat => {
                     // rows in the sole's axes: [linear; angular] at its origin
                     let r = om.rot;
-                    for (pi, &col) in ch.iter().enumerate() {
+                    for (yp, &col) in yk.iter_mut().zip(ch) {
                         let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
                         let w = r.tr_mul_vec(s.ang);
-                        for (row, x) in yk.iter_mut().zip([l.x, l.y, l.z, w.x, w.y, w.z]) {
-                            row[pi] = x;
-                        }
+                        *yp = [l.x, l.y, l.z, w.x, w.y, w.z];
                     }
                     let al = r.tr_mul_vec(oa.lin + oa.ang.cross(p));
                     let aw = r.tr_mul_vec(oa.ang);
                     gamma = [al.x, al.y, al.z, aw.x, aw.y, aw.z];
+                    let (vl, vw) = (r.tr_mul_vec(vp), r.tr_mul_vec(ov.ang));
+                    jv = [vl.x, vl.y, vl.z, vw.x, vw.y, vw.z];
                     err[..3].copy_from_slice(&r.tr_mul_vec(e).to_array());
                 }
             }
             for d in 0..rows {
-                let mut jv = 0.0;
-                for (x, &col) in yk[d][..m].iter().zip(ch) {
-                    jv += x * v[col];
-                }
                 // J q̈ = −γ − kd J v − kp e
-                self.base_rhs[k + d] = -gamma[d] - kd * jv - kp * err[d];
+                self.base_rhs[k + d] = -gamma[d] - kd * jv[d] - kp * err[d];
             }
-            if let Some(b) = self.blocks.get_mut(self.nblk) {
-                *b = Block { row: k, rows, foot: fi, last: last.unwrap_or(0), len: m };
-                self.nblk += 1;
-            }
+            self.blocks[nblk] = Block { row: k, rows, foot: fi, last: last.unwrap_or(0), len: m };
+            self.nblk += 1;
             k += rows;
         }
-        self.k = k;
-        self.nle[..nv].copy_from_slice(&data.nle[..nv]);
-        self.tf.factor(&data.m)?;
-        for i in 0..nv {
-            self.dinv[i] = 1.0 / self.tf.d(i);
-        }
+        Ok(k)
+    }
+
+    /// `Y = J L⁻¹` (in place of `J`) and the lower triangle of the Delassus
+    /// matrix `Y D⁻¹ Yᵀ` (into `del`), block by block over the dofs that move
+    /// both feet (a prefix of both chains).
+    #[inline(never)]
+    fn delassus(&mut self) {
         let blocks = &self.blocks[..self.nblk];
-        // Y = J L⁻¹, the rows of a foot together along its chain
-        for bl in blocks {
-            let y = &mut self.y[bl.row..bl.row + bl.rows];
-            match y {
-                [y0, y1, y2] => self.tf.solve_lt_chain3(bl.last, [&mut y0[..bl.len], &mut y1[..bl.len], &mut y2[..bl.len]]),
-                _ => {
-                    for yr in y {
-                        self.tf.solve_lt_chain(bl.last, &mut yr[..bl.len]);
-                    }
-                }
+        let h = self.tf.factor_rows();
+        // Y = J L⁻¹ and Z = Y D⁻¹, the rows of a foot together along its chain
+        for (bl, (y, z)) in blocks.iter().zip(self.y.iter_mut().zip(self.z.iter_mut())) {
+            let Some(ck) = self.tf.chain_array(bl.last) else { continue };
+            let n = bl.len;
+            match bl.rows {
+                3 => with_len!(n, N => lt_chain::<3, N, NV>(h, ck, y, &self.dinv, z, n), _ => lt_chain::<3, 0, NV>(h, ck, y, &self.dinv, z, n)),
+                _ => with_len!(n, N => lt_chain::<R_MAX, N, NV>(h, ck, y, &self.dinv, z, n), _ => lt_chain::<R_MAX, 0, NV>(h, ck, y, &self.dinv, z, n)),
             }
         }
-        // the Delassus matrix Y D⁻¹ Yᵀ (lower triangle), block by block over
-        // the dofs that move both feet (a prefix of both chains)
-        let mut dc = [0.0; NV];
+        // the Delassus matrix Z Yᵀ = Y D⁻¹ Yᵀ (lower triangle), block by
+        // block over the dofs that move both feet (a prefix of both chains)
         for (ia, ba) in blocks.iter().enumerate() {
-            let ch = self.tf.chain(ba.last).get(..ba.len).unwrap_or(&[]);
-            for (x, &c) in dc.iter_mut().zip(ch) {
-                *x = self.dinv[c];
-            }
-            for bb in &blocks[..=ia] {
-                let n = self.common[ba.foot * self.nfeet + bb.foot];
-                let ya = &self.y[ba.row..ba.row + ba.rows];
-                let yb = &self.y[bb.row..bb.row + bb.rows];
-                match (ya, yb) {
-                    ([a0, a1, a2], [b0, b1, b2]) => {
-                        let s = delassus_block3([&a0[..n], &a1[..n], &a2[..n]], [&b0[..n], &b1[..n], &b2[..n]], &dc[..n]);
-                        for (i, si) in s.iter().enumerate() {
-                            self.del[ba.row + i][bb.row..bb.row + 3].copy_from_slice(si);
-                        }
-                    }
-                    _ => {
-                        for (i, yr) in ya.iter().enumerate() {
-                            for (j, yc) in yb.iter().enumerate() {
-                                let mut s = 0.0;
-                                for ((a, b), di) in yr[..n].iter().zip(&yc[..n]).zip(&dc[..n]) {
-                                    s += a * b * di;
-                                }
-                                self.del[ba.row + i][bb.row + j] = s;
-                            }
-                        }
+            for (ib, bb) in blocks[..=ia].iter().enumerate() {
+                let n = self.common[ba.foot * self.nfeet + bb.foot].min(ba.len).min(bb.len);
+                let (za, yb) = (&self.z[ia], &self.y[ib]);
+                let s = match (ba.rows, bb.rows) {
+                    (3, 3) => with_len!(n, N => delassus_block::<3, 3, N, NV>(za, yb, n), _ => delassus_block::<3, 3, 0, NV>(za, yb, n)),
+                    _ => delassus_block::<R_MAX, R_MAX, 0, NV>(za, yb, n),
+                };
+                for (i, si) in s.iter().enumerate().take(ba.rows) {
+                    if let Some(d) = self.del.get_mut(ba.row + i).and_then(|r| r.get_mut(bb.row..bb.row + bb.rows)) {
+                        d.copy_from_slice(&si[..bb.rows]);
                     }
                 }
             }
         }
-        cholesky_lower(&mut self.del, k)?;
-        self.key.extend_from_slice(q);
-        self.key.extend_from_slice(v);
-        self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
-        Ok(())
     }
 
     /// The accelerations (into `ddq`, length nv) and the multipliers (into
     /// [`HeldContacts::lambda`]) of the prepared state for the torques `tau`.
     ///
-    /// With `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ` and `Y = J L⁻¹`: `w = D⁻¹ L⁻ᵀ (τ − nle)`,
-    /// `J q̈₀ = Y w`, `q̈ = L⁻¹ (w + D⁻¹ Yᵀ λ)`.
+    /// With `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ`, `Y = J L⁻¹` and `Z = Y D⁻¹`:
+    /// `u = L⁻ᵀ (τ − nle)`, `J q̈₀ = Z u`, `q̈ = L⁻¹ (D⁻¹ u + Zᵀ λ)`.
     pub fn solve(&mut self, tau: &[f64], ddq: &mut [f64]) {
         let nv = ddq.len().min(NV);
         let k = self.k;
-        for ((x, t), n) in ddq.iter_mut().zip(tau).zip(&self.nle) {
+        let mut u = [0.0; NV];
+        for ((x, t), n) in u.iter_mut().zip(tau).zip(&self.nle[..nv]) {
             *x = t - n;
         }
-        self.tf.solve_lt(ddq);
-        for (x, di) in ddq.iter_mut().zip(&self.dinv) {
-            *x *= di;
-        }
+        self.tf.solve_lt(&mut u[..nv]);
         let blocks = &self.blocks[..self.nblk];
-        // J q̈₀ = Y w, per foot along its chain
+        // J q̈₀ = Z u, per foot along its chain
         let mut b = [0.0; NC];
-        for bl in blocks {
-            let ch = self.tf.chain(bl.last).get(..bl.len).unwrap_or(&[]);
-            let ys = &self.y[bl.row..bl.row + bl.rows];
-            let bs = &mut b[bl.row..bl.row + bl.rows];
+        for (bl, z) in blocks.iter().zip(self.z.iter()) {
+            let Some(ck) = self.tf.chain_array(bl.last) else { continue };
+            let n = bl.len;
+            let s = match bl.rows {
+                3 => with_len!(n, N => chain_mul::<3, N, NV>(z, ck, &u, n), _ => chain_mul::<3, 0, NV>(z, ck, &u, n)),
+                _ => chain_mul::<R_MAX, 0, NV>(z, ck, &u, n),
+            };
             let rhs = &self.base_rhs[bl.row..bl.row + bl.rows];
-            match (ys, &mut *bs) {
-                ([y0, y1, y2], [b0, b1, b2]) => {
-                    let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-                    for (((a0, a1), a2), &c) in y0.iter().zip(y1).zip(y2).zip(ch) {
-                        let w = ddq[c];
-                        s0 += a0 * w;
-                        s1 += a1 * w;
-                        s2 += a2 * w;
-                    }
-                    *b0 = rhs[0] - s0;
-                    *b1 = rhs[1] - s1;
-                    *b2 = rhs[2] - s2;
-                }
-                _ => {
-                    for ((yr, br), r) in ys.iter().zip(bs.iter_mut()).zip(rhs) {
-                        let mut s = 0.0;
-                        for (y, &c) in yr.iter().zip(ch) {
-                            s += y * ddq[c];
-                        }
-                        *br = r - s;
-                    }
-                }
+            for ((bi, r), si) in b[bl.row..bl.row + bl.rows].iter_mut().zip(rhs).zip(&s) {
+                *bi = r - si;
             }
         }
         cholesky_solve(&self.del, k, &mut b[..k]);
-        // Yᵀ λ
-        let mut z = [0.0; NV];
-        for bl in blocks {
-            let ch = self.tf.chain(bl.last).get(..bl.len).unwrap_or(&[]);
-            let ys = &self.y[bl.row..bl.row + bl.rows];
-            let ls = &b[bl.row..bl.row + bl.rows];
-            match (ys, ls) {
-                ([y0, y1, y2], [l0, l1, l2]) => {
-                    for (((a0, a1), a2), &c) in y0.iter().zip(y1).zip(y2).zip(ch) {
-                        let mut t = z[c];
-                        t += a0 * l0;
-                        t += a1 * l1;
-                        t += a2 * l2;
-                        z[c] = t;
-                    }
-                }
-                _ => {
-                    for (yr, l) in ys.iter().zip(ls) {
-                        for (y, &c) in yr.iter().zip(ch) {
-                            z[c] += y * l;
-                        }
-                    }
-                }
+        // D⁻¹ u + Zᵀ λ
+        let mut x = [0.0; NV];
+        for ((xi, ui), di) in x.iter_mut().zip(&u[..nv]).zip(&self.dinv) {
+            *xi = ui * di;
+        }
+        for (bl, z) in blocks.iter().zip(self.z.iter()) {
+            let Some(ck) = self.tf.chain_array(bl.last) else { continue };
+            let n = bl.len;
+            let mut l = [0.0; R_MAX];
+            l[..bl.rows].copy_from_slice(&b[bl.row..bl.row + bl.rows]);
+            match bl.rows {
+                3 => with_len!(n, N => chain_tr_mul::<3, N, NV>(z, ck, &l, &mut x, n), _ => chain_tr_mul::<3, 0, NV>(z, ck, &l, &mut x, n)),
+                _ => chain_tr_mul::<R_MAX, 0, NV>(z, ck, &l, &mut x, n),
             }
         }
-        for ((x, zi), di) in ddq.iter_mut().zip(&z[..nv]).zip(&self.dinv) {
-            *x += zi * di;
-        }
-        self.tf.solve_l(ddq);
+        self.tf.solve_l(&mut x[..nv]);
+        ddq[..nv].copy_from_slice(&x[..nv]);
         self.lambda = b;
     }
 }
@@ -389,56 +375,100 @@ struct Block {
     len: usize,
 }
 
-/// The 3×3 block `Σ_p a_i[p] b_j[p] d[p]` of the Delassus matrix for two
-/// point feet (`a_i`, `b_j`, `d` of one length: the common dofs).
-#[inline]
-fn delassus_block3(a: [&[f64]; 3], b: [&[f64]; 3], d: &[f64]) -> [[f64; 3]; 3] {
-    let mut s = [[0.0; 3]; 3];
-    let n = d.len().min(a[0].len()).min(a[1].len()).min(a[2].len()).min(b[0].len()).min(b[1].len()).min(b[2].len());
+/// The length of a kernel's loop: the constant `N`, or the run-time `n`
+/// for `N = 0` (the kernels below are compiled once per `N` of
+/// [`with_len!`], and once with `N = 0` for other lengths).
+#[inline(always)]
+const fn len<const N: usize, const NV: usize>(n: usize) -> usize {
+    let l = if N == 0 { n } else { N };
+    if l < NV {
+        l
+    } else {
+        NV
+    }
+}
+
+/// `y ← L⁻ᵀ y` for the first `R` rows `y` of one foot given along its chain
+/// `ck` of length `n` (the rows' nonzeros lie on it, and stay there), with
+/// `h` the rows of the factor ([`TreeFactor::factor_rows`]); then
+/// `z = y D⁻¹` along the chain.
+#[inline(always)]
+fn lt_chain<const R: usize, const N: usize, const NV: usize>(
+    h: &[[f64; NV]; NV],
+    ck: &[usize; NV],
+    y: &mut ChainRows<NV>,
+    dinv: &[f64; NV],
+    z: &mut ChainRows<NV>,
+    n: usize,
+) {
+    let n = len::<N, NV>(n);
+    for q in (1..n).rev() {
+        let a = y[q];
+        // the entries of L's row ck[q] at its ancestors, which are ck[..q]
+        let hq = &h[ck[q].min(NV - 1)];
+        for p in 0..q {
+            let l = hq[p];
+            for r in 0..R {
+                y[p][r] -= l * a[r];
+            }
+        }
+    }
     for p in 0..n {
-        let dp = d[p];
-        let (x, y) = ([a[0][p], a[1][p], a[2][p]], [b[0][p], b[1][p], b[2][p]]);
-        for (si, xi) in s.iter_mut().zip(x) {
-            for (sij, yj) in si.iter_mut().zip(y) {
-                *sij += xi * yj * dp;
+        let d = dinv[ck[p].min(NV - 1)];
+        for r in 0..R {
+            z[p][r] = y[p][r] * d;
+        }
+    }
+}
+
+/// The `RA × RB` block `Σ_{p<n} za[p][i] yb[p][j]` of the Delassus matrix
+/// for two feet (`n` the dofs that move both).
+#[inline(always)]
+fn delassus_block<const RA: usize, const RB: usize, const N: usize, const NV: usize>(
+    za: &ChainRows<NV>,
+    yb: &ChainRows<NV>,
+    n: usize,
+) -> [[f64; R_MAX]; R_MAX] {
+    let mut s = [[0.0; R_MAX]; R_MAX];
+    for p in 0..len::<N, NV>(n) {
+        let (a, b) = (&za[p], &yb[p]);
+        for i in 0..RA.min(R_MAX) {
+            for j in 0..RB.min(R_MAX) {
+                s[i][j] += a[i] * b[j];
             }
         }
     }
     s
 }
 
-/// The Cholesky factor `L` (`a = L Lᵀ`) of the leading `n×n` block of the SPD
-/// matrix `a`, in place, from its lower triangle only (the firmware's
-/// [`strider_firmware::dynamics::linalg::cholesky`], the same arithmetic on
-/// row slices). [`ModelError::Singular`] for a pivot below `64 ε` times the
-/// largest diagonal entry.
-fn cholesky_lower<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Result<(), ModelError> {
-    if n > N {
-        return Err(ModelError::TooManyContacts);
-    }
-    let scale = (0..n).fold(0.0f64, |s, j| s.max(a[j][j].abs()));
-    let tiny = scale * f64::EPSILON * 64.0;
-    for j in 0..n {
-        let (above, below) = a.split_at_mut(j + 1);
-        let rj = &mut above[j];
-        let mut d = rj[j];
-        for x in &rj[..j] {
-            d -= x * x;
-        }
-        if !(d > tiny) || !d.is_finite() {
-            return Err(ModelError::Singular);
-        }
-        let l = d.sqrt();
-        rj[j] = l;
-        let inv = 1.0 / l;
-        for ri in below[..n - j - 1].iter_mut() {
-            let mut s = ri[j];
-            for (x, y) in ri[..j].iter().zip(&rj[..j]) {
-                s -= x * y;
-            }
-            ri[j] = s * inv;
+/// `Σ_{p<n} z[p][r] u[ck[p]]` for the first `R` rows `z` of one foot along
+/// its chain `ck`.
+#[inline(always)]
+fn chain_mul<const R: usize, const N: usize, const NV: usize>(z: &ChainRows<NV>, ck: &[usize; NV], u: &[f64; NV], n: usize) -> [f64; R_MAX] {
+    let mut s = [0.0; R_MAX];
+    for p in 0..len::<N, NV>(n) {
+        let w = u[ck[p].min(NV - 1)];
+        for r in 0..R.min(R_MAX) {
+            s[r] += z[p][r] * w;
         }
     }
-    Ok(())
+    s
 }
 
+/// `x[ck[p]] += Σ_r z[p][r] l[r]` for `p < n`: the transpose of [`chain_mul`].
+#[inline(always)]
+fn chain_tr_mul<const R: usize, const N: usize, const NV: usize>(
+    z: &ChainRows<NV>,
+    ck: &[usize; NV],
+    l: &[f64; R_MAX],
+    x: &mut [f64; NV],
+    n: usize,
+) {
+    for p in 0..len::<N, NV>(n) {
+        let mut t = 0.0;
+        for r in 0..R.min(R_MAX) {
+            t += z[p][r] * l[r];
+        }
+        x[ck[p].min(NV - 1)] += t;
+    }
+}

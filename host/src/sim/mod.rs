@@ -7,7 +7,8 @@
 //!
 //! One concept per file: [`integrator`], [`events`], [`contact_mode`],
 //! [`mode_dynamics`] (forces and impacts in a mode), [`held`] (the fast
-//! path of held contacts), [`terrain`],
+//! path of held contacts; [`tree_factor`], and `unrolled` for its short
+//! fixed-length kernels), [`terrain`],
 //! [`controller`], [`config`], [`simulator`] (the event-driven loop),
 //! [`trajectory`], [`floquet`], [`error`].
 
@@ -25,6 +26,7 @@ pub mod simulator;
 pub mod terrain;
 pub mod trajectory;
 pub mod tree_factor;
+mod unrolled;
 
 pub use config::{Baumgarte, SimConfig};
 pub use contact_mode::{ContactMode, ContactState, EventKind, EventRecord, Foot};

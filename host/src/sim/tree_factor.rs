@@ -14,41 +14,74 @@
 //! an ancestor `i` of depth `d` is the dense update
 //! `h[i][..=d] -= a · h[k][..=d]`: no index lists in the inner loops. A
 //! vector whose nonzeros lie on one chain (a foot jacobian row) is kept
-//! compact the same way and solved by [`TreeFactor::solve_lt_chain`].
+//! compact the same way; [`super::held`] solves such rows along their chain
+//! with [`TreeFactor::factor_rows`].
 
+use super::unrolled::with_len;
 use strider_firmware::model::{Model, ModelError, NO_PARENT};
 
 /// No parent dof.
 const NONE: usize = usize::MAX;
 
-/// The width of the fixed-size chunks of [`sub_prefix`].
-const W: usize = 4;
-
-/// `n` rounded up to a multiple of [`W`].
-#[inline]
-const fn padded(n: usize) -> usize {
-    n.div_ceil(W) * W
-}
-
-/// `x[..n] -= a · y[..n]`, by whole chunks of [`W`] where the rows have room
-/// (the entries of `x` past `n` up to the next multiple of `W` then take
-/// values too: the factor keeps them as padding and never reads them). Fixed
-/// chunks instead of a loop of a few iterations with its vector prologue and
-/// epilogue: the rows are a handful of entries long.
-#[inline]
-fn sub_prefix<const NV: usize>(x: &mut [f64; NV], y: &[f64; NV], a: f64, n: usize) {
-    let m = padded(n);
-    if m <= NV {
-        for (xc, yc) in x[..m].chunks_exact_mut(W).zip(y[..m].chunks_exact(W)) {
-            for (xi, yi) in xc.iter_mut().zip(yc) {
-                *xi -= a * yi;
+/// Eliminate dof `k` (its row `hk` of depth `DK`, pivot `d = hk[DK]`, its
+/// ancestors `ck[..DK]` among the rows `above`) from its ancestors: the
+/// ancestor of depth `i` gets `h[i][..=i] -= (hk[i] / d) · hk[..=i]`, and
+/// `hk[i]` becomes the entry `hk[i] / d` of `L`. Ancestors nearest first, so
+/// the entries of `hk` an update reads are not yet divided.
+#[inline(always)]
+fn eliminate<const DK: usize, const NV: usize>(above: &mut [[f64; NV]], hk: &mut [f64; NV], ck: &[usize; NV], d: f64) {
+    let inv = 1.0 / d;
+    for i in (0..DK.min(NV)).rev() {
+        let a = hk[i] * inv;
+        if let Some(row) = above.get_mut(ck[i]) {
+            for p in 0..=i {
+                row[p] -= a * hk[p];
             }
         }
-    } else {
-        for (xi, yi) in x[..n].iter_mut().zip(&y[..n]) {
-            *xi -= a * yi;
+        hk[i] = a;
+    }
+}
+
+/// [`eliminate`] for any depth `dk`.
+fn eliminate_any<const NV: usize>(above: &mut [[f64; NV]], hk: &mut [f64; NV], ck: &[usize; NV], d: f64, dk: usize) {
+    let inv = 1.0 / d;
+    for i in (0..dk.min(NV)).rev() {
+        let a = hk[i] * inv;
+        if let Some(row) = above.get_mut(ck[i]) {
+            for (x, y) in row.iter_mut().zip(hk.iter()).take(i + 1) {
+                *x -= a * y;
+            }
+        }
+        hk[i] = a;
+    }
+}
+
+/// `h[p] = m[c[p]]` for `p < N` (a row of `M` at a dof's ancestors).
+#[inline(always)]
+fn gather<const N: usize, const NV: usize>(h: &mut [f64; NV], c: &[usize; NV], m: &[f64; NV]) {
+    for p in 0..N.min(NV) {
+        h[p] = m[c[p].min(NV - 1)];
+    }
+}
+
+/// `b[c[p]] -= h[p] x` for `p < N` (the column of `Lᵀ` of one dof).
+#[inline(always)]
+fn scatter_sub<const N: usize, const NV: usize>(b: &mut [f64], h: &[f64; NV], c: &[usize; NV], x: f64) {
+    for p in 0..N.min(NV) {
+        if let Some(bj) = b.get_mut(c[p]) {
+            *bj -= h[p] * x;
         }
     }
+}
+
+/// `Σ_{p<N} h[p] b[c[p]]` (the row of `L` of one dof times `b`).
+#[inline(always)]
+fn gather_dot<const N: usize, const NV: usize>(b: &[f64], h: &[f64; NV], c: &[usize; NV]) -> f64 {
+    let mut s = 0.0;
+    for p in 0..N.min(NV) {
+        s += h[p] * b.get(c[p]).copied().unwrap_or(0.0);
+    }
+    s
 }
 
 /// The factor of `M = Lᵀ D L` for a model of at most `NV` dofs.
@@ -111,6 +144,14 @@ impl<const NV: usize> TreeFactor<NV> {
         }
     }
 
+    /// The whole row of [`TreeFactor::chain`] of dof `k` (entries past its
+    /// depth unused), for kernels of a fixed chain length. `None` for `k` out
+    /// of range.
+    #[inline]
+    pub fn chain_array(&self, k: usize) -> Option<&[usize; NV]> {
+        self.chain.get(k).filter(|_| k < self.n)
+    }
+
     /// [`TreeFactor::chain`] as a vector.
     pub fn support(&self, k: usize) -> Vec<usize> {
         self.chain(k).to_vec()
@@ -119,99 +160,61 @@ impl<const NV: usize> TreeFactor<NV> {
     /// Factor the (full, symmetric) matrix `m` (only the diagonal and the
     /// entries `m[k][i]` with `i` an ancestor of `k` are read).
     pub fn factor(&mut self, m: &[[f64; NV]; NV]) -> Result<(), ModelError> {
-        let n = self.n;
-        for ((hk, ck), (mk, &dk)) in self.h.iter_mut().zip(&self.chain).zip(m.iter().zip(&self.depth)).take(n) {
-            for (x, &c) in hk[..=dk].iter_mut().zip(&ck[..=dk]) {
-                *x = mk[c];
-            }
-            // zero the padding up to a multiple of W (see `sub_prefix`)
-            let end = padded(dk + 1).min(NV);
-            for x in &mut hk[dk + 1..end] {
-                *x = 0.0;
-            }
+        let n = self.n.min(NV);
+        for k in 0..n {
+            let dk = self.depth[k].min(NV - 1);
+            let (hk, ck, mk) = (&mut self.h[k], &self.chain[k], &m[k]);
+            with_len!(dk + 1, N => gather::<N, NV>(hk, ck, mk), _ => gather::<NV, NV>(hk, ck, mk))
         }
         for k in (0..n).rev() {
-            let dk = self.depth[k];
-            let ck = &self.chain[k];
+            let dk = self.depth[k].min(NV - 1);
             let (above, below) = self.h.split_at_mut(k);
-            let hk = &mut below[0];
+            let Some(hk) = below.first_mut() else { break };
             let d = hk[dk];
-            if !(d > 0.0) || !d.is_finite() {
+            // not positive, or not finite (then 1/d is 0 or NaN)
+            if !(d > 0.0 && 1.0 / d > 0.0) {
                 return Err(ModelError::Singular);
             }
-            // ancestors nearest first: the entries of row k the update reads
-            // (depths up to di) are not yet divided by d
-            for di in (0..dk).rev() {
-                let a = hk[di] / d;
-                sub_prefix(&mut above[ck[di]], hk, a, di + 1);
-                hk[di] = a;
-            }
+            let ck = &self.chain[k];
+            // one unrolled body per depth (see `super::unrolled`)
+            with_len!(dk, N => eliminate::<N, NV>(above, hk, ck, d), _ => eliminate_any(above, hk, ck, d, dk))
         }
         Ok(())
     }
 
-    /// `y ← L⁻ᵀ y` for a `y` whose nonzeros lie on the chain of dof `last`,
-    /// given compact (`y[p]` at the dof `chain(last)[p]`; `y.len()` at most
-    /// the chain's length).
-    #[inline]
-    pub fn solve_lt_chain(&self, last: usize, y: &mut [f64]) {
-        let ch = self.chain(last);
-        for q in (0..y.len().min(ch.len())).rev() {
-            let yq = y[q];
-            if yq != 0.0 {
-                let hi = &self.h[ch[q]];
-                for (x, &l) in y[..q].iter_mut().zip(&hi[..q]) {
-                    *x -= l * yq;
-                }
-            }
-        }
-    }
-
-    /// [`TreeFactor::solve_lt_chain`] for three vectors on the same chain
-    /// (the rows of a point foot), in one pass.
-    #[inline]
-    pub fn solve_lt_chain3(&self, last: usize, y: [&mut [f64]; 3]) {
-        let ch = self.chain(last);
-        let [y0, y1, y2] = y;
-        let n = ch.len().min(y0.len()).min(y1.len()).min(y2.len());
-        for q in (0..n).rev() {
-            let (a, b, c) = (y0[q], y1[q], y2[q]);
-            let hi = &self.h[ch[q]];
-            for (((x0, x1), x2), &l) in y0[..q].iter_mut().zip(y1[..q].iter_mut()).zip(y2[..q].iter_mut()).zip(&hi[..q]) {
-                *x0 -= l * a;
-                *x1 -= l * b;
-                *x2 -= l * c;
-            }
-        }
-    }
-
     /// `b ← L⁻ᵀ b`.
-    #[inline]
     pub fn solve_lt(&self, b: &mut [f64]) {
         let n = self.n.min(b.len());
         for i in (0..n).rev() {
             let bi = b[i];
-            if bi != 0.0 {
-                let di = self.depth[i];
-                for (&l, &j) in self.h[i][..di].iter().zip(&self.chain[i][..di]) {
-                    b[j] -= l * bi;
+            let (hi, ci) = (&self.h[i], &self.chain[i]);
+            with_len!(self.depth[i], N => scatter_sub::<N, NV>(b, hi, ci, bi), _ => {
+                for (&l, &j) in hi.iter().zip(ci).take(self.depth[i]) {
+                    if let Some(x) = b.get_mut(j) {
+                        *x -= l * bi;
+                    }
                 }
-            }
+            })
         }
     }
 
     /// `b ← L⁻¹ b`.
-    #[inline]
     pub fn solve_l(&self, b: &mut [f64]) {
         let n = self.n.min(b.len());
         for i in 0..n {
-            let di = self.depth[i];
-            let mut s = b[i];
-            for (&l, &j) in self.h[i][..di].iter().zip(&self.chain[i][..di]).rev() {
-                s -= l * b[j];
-            }
-            b[i] = s;
+            let (hi, ci) = (&self.h[i], &self.chain[i]);
+            let s = with_len!(self.depth[i], N => gather_dot::<N, NV>(b, hi, ci), _ => {
+                hi.iter().zip(ci).take(self.depth[i]).map(|(&l, &j)| l * b.get(j).copied().unwrap_or(0.0)).sum::<f64>()
+            });
+            b[i] -= s;
         }
+    }
+
+    /// The rows of the factor: row `k` holds the entries of `L` at `k`'s
+    /// ancestors by depth (entry `p` at the dof `chain(k)[p]`), then `D[k]`.
+    #[inline]
+    pub fn factor_rows(&self) -> &[[f64; NV]; NV] {
+        &self.h
     }
 
     /// `D[i]`.
