@@ -34,9 +34,24 @@ pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
         let (iq, iv) = (b.idx_q, b.idx_v);
         let js = &mut data.joint[i];
         b.joint.calc(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], js);
-        let li = place_joint(&b.placement, &b.joint, &js.m);
+        // a joint frame that is a pure translation of its parent (as in most
+        // robot descriptions) needs no rotation products here
+        let translation_only = b.placement.rot == Mat3::identity();
+        let li = if translation_only {
+            Se3::new(js.m.rot, js.m.trans + b.placement.trans)
+        } else {
+            place_joint(&b.placement, &b.joint, &js.m)
+        };
         data.li_m_i[i] = li;
-        let om = if b.parent == NO_PARENT { li } else { data.o_m_i[b.parent].compose(&li) };
+        let om = match (data.o_m_i.get(b.parent), b.joint.axis_index()) {
+            (None, _) => li,
+            // the parent's rotation times R_k(θ): two of its columns rotate
+            (Some(op), Some(k)) if translation_only => {
+                let (c, s) = axis_cos_sin(&js.m.rot, k);
+                Se3::new(op.rot.mul_coordinate_rotation(k - 3, s, c), op.act_point(li.trans))
+            }
+            (Some(op), _) => op.compose(&li),
+        };
         data.o_m_i[i] = om;
         match b.joint.axis_index() {
             // `ᵒS = [p × r; r]` with `r` the rotation's column of the axis
@@ -61,23 +76,27 @@ pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
 /// the translation is `X_T`'s; otherwise the general product.
 #[inline(always)]
 fn place_joint<T: Real>(placement: &Se3<T>, joint: &Joint<T>, m: &Se3<T>) -> Se3<T> {
-    let Some(k) = joint.axis_index() else {
-        return placement.compose(m);
-    };
-    // R_k(θ) maps e_a to c e_a + s e_b and e_b to −s e_a + c e_b, (a, b) the
-    // axes after k in cyclic order
-    let (a, bb) = match k {
+    match joint.axis_index() {
+        Some(k) => {
+            let (c, s) = axis_cos_sin(&m.rot, k);
+            Se3::new(placement.rot.mul_coordinate_rotation(k - 3, s, c), placement.trans)
+        }
+        None => placement.compose(m),
+    }
+}
+
+/// The cosine and sine of the angle of `rot`, a rotation about the
+/// coordinate axis of the subspace index `k` (3, 4, 5:
+/// [`Joint::axis_index`]).
+#[inline(always)]
+fn axis_cos_sin<T: Real>(rot: &Mat3<T>, k: usize) -> (T, T) {
+    // R_k(θ) e_a = c e_a + s e_b, (a, b) the axes after k in cyclic order
+    let (a, b) = match k {
         3 => (1, 2),
         4 => (2, 0),
         _ => (0, 1),
     };
-    let (c, s) = (m.rot.m[a][a], m.rot.m[bb][a]);
-    let (pa, pb) = (placement.rot.col(a), placement.rot.col(bb));
-    let mut cols = [placement.rot.col(0), placement.rot.col(1), placement.rot.col(2)];
-    cols[a] = pa.scale(c) + pb.scale(s);
-    cols[bb] = pb.scale(c) - pa.scale(s);
-    let [c0, c1, c2] = cols;
-    Se3::new(Mat3::from_cols(c0, c1, c2), placement.trans)
+    (rot.m[a][a], rot.m[b][a])
 }
 
 /// The world-frame motion `[p × w; w]` of a pure rotation about the world
@@ -179,7 +198,7 @@ pub fn gravity_acceleration<T: Real, const NB: usize, const NV: usize>(model: &M
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{crba, forward_kinematics, nonlinear_effects};
+    use crate::dynamics::{crba, forward_kinematics, nonlinear_effects, rnea};
     use crate::model::Joint;
     use crate::spatial::{Inertia, Mat3, Se3, Vec3};
 
@@ -236,6 +255,63 @@ mod tests {
             for k in 0..6 {
                 assert!((d2.ov[i].get(k) - ov.get(k)).abs() < 1e-13);
                 assert!((da.get(k) - oa.get(k)).abs() < 1e-12, "oa[{i}][{k}] {} vs {}", da.get(k), oa.get(k));
+            }
+        }
+    }
+
+    /// The fast paths of the placements (a universal joint about coordinate
+    /// axes, revolute joints about coordinate axes behind rotated and
+    /// translated joint frames, a Bryant base) against the body-frame
+    /// Newton-Euler algorithm: `M q̈ + nle = rnea(q, v, q̈)`.
+    #[test]
+    fn fast_placements_match_rnea() {
+        let mut m: Model<f64, 8, 16> = Model::new("fast paths").unwrap();
+        let inertia = |mass: f64, c: [f64; 3]| {
+            let i = [[0.03, 0.001, -0.002], [0.001, 0.02, 0.0015], [-0.002, 0.0015, 0.025]];
+            Inertia::new(mass, Vec3::from_array(c), Mat3::from_f64(i))
+        };
+        let tilt = Se3::new(Mat3::axis_angle(Vec3::new(0.6, 0.0, 0.8), 0.4), Vec3::new(0.05, -0.02, -0.1));
+        let base = m.add_body("base", None, Joint::FreeFlyerBryant, Se3::identity(), inertia(3.0, [0.01, -0.02, 0.03]));
+        let (x, y) = (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0));
+        let at = |x: f64, y: f64, z: f64| Se3::translation(Vec3::new(x, y, z));
+        let universal = |axis1, axis2| Joint::Universal { axis1, axis2 };
+        let hip = m.add_body("hip", base.ok(), universal(x, y), at(0.2, 0.1, 0.0), inertia(0.5, [0.0, 0.01, -0.04]));
+        let knee = m.add_body("knee", hip.ok(), Joint::RevoluteY, at(0.0, 0.0, -0.1), inertia(0.4, [0.01, 0.0, -0.08]));
+        let ankle = m.add_body("ankle", knee.ok(), Joint::RevoluteZ, tilt, inertia(0.2, [0.0, -0.005, -0.07]));
+        let z = Vec3::new(0.0, 0.0, 1.0);
+        m.add_body("toe", ankle.ok(), universal(y, z), tilt, inertia(0.1, [0.01, 0.0, 0.0])).unwrap();
+        let (nq, nv) = (m.nq(), m.nv());
+        let q: [f64; 16] = core::array::from_fn(|i| 0.4 * (1.1 * i as f64 + 0.3).sin());
+        let v: [f64; 16] = core::array::from_fn(|i| 0.7 * (0.9 * i as f64 + 0.4).cos());
+        let a: [f64; 16] = core::array::from_fn(|i| 0.5 * (0.7 * i as f64 + 1.2).sin());
+        let mut d: Data<f64, 8, 16> = Data::new();
+        rnea(&m, &mut d, &q[..nq], Some(&v[..nv]), Some(&a[..nv])).unwrap_or(());
+        let tau = d.tau;
+        let mut d2: Data<f64, 8, 16> = Data::new();
+        assert!(dynamics_terms(&m, &mut d2, &q[..nq], &v[..nv]).is_ok());
+        for r in 0..nv {
+            let ma: f64 = (0..nv).map(|c| d2.m[r][c] * a[c]).sum();
+            assert!((ma + d2.nle[r] - tau[r]).abs() < 1e-12, "row {r}: {} vs {}", ma + d2.nle[r], tau[r]);
+            for c in 0..nv {
+                assert_eq!(d2.m[r][c], d2.m[c][r]);
+            }
+        }
+        // the universal joint's rotation against the general axis-angle product
+        let hb = &m.bodies[1];
+        let r = Mat3::axis_angle(x, q[hb.idx_q]).mul_mat(&Mat3::axis_angle(y, q[hb.idx_q + 1]));
+        for (ra, rb) in d2.joint[1].m.rot.m.iter().zip(r.m.iter()) {
+            for (u, w) in ra.iter().zip(rb) {
+                assert!((u - w).abs() < 1e-15);
+            }
+        }
+        // and the world placements against forward kinematics
+        forward_kinematics(&m, &mut d, &q[..nq], Some(&v[..nv]), None).unwrap_or(());
+        for i in 0..m.nbodies() {
+            for r in 0..3 {
+                assert!((d2.o_m_i[i].trans.get(r) - d.o_m_i[i].trans.get(r)).abs() < 1e-14);
+                for c in 0..3 {
+                    assert!((d2.o_m_i[i].rot.m[r][c] - d.o_m_i[i].rot.m[r][c]).abs() < 1e-14);
+                }
             }
         }
     }

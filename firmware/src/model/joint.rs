@@ -82,20 +82,32 @@ impl<T: Real> Default for JointState<T> {
     }
 }
 
-/// The rotation by `angle` about the unit `axis`: [`Mat3::rot_x`] (`y`, `z`)
+/// The index (0, 1, 2) of the coordinate axis that `axis` is, if it is one.
+#[inline(always)]
+fn coordinate_axis<T: Real>(axis: Vec3<T>) -> Option<usize> {
+    let (o, z) = (T::one(), T::zero());
+    if axis == Vec3::new(o, z, z) {
+        Some(0)
+    } else if axis == Vec3::new(z, o, z) {
+        Some(1)
+    } else if axis == Vec3::new(z, z, o) {
+        Some(2)
+    } else {
+        None
+    }
+}
+
+/// The rotation by `angle` about the unit `axis`: [`Mat3::coordinate_rotation`]
 /// when the axis is a coordinate axis (the common case of a universal hip,
 /// whose entries then need no products), [`Mat3::axis_angle`] otherwise.
 #[inline(always)]
 fn axis_rotation<T: Real>(axis: Vec3<T>, angle: T) -> Mat3<T> {
-    let (o, z) = (T::one(), T::zero());
-    if axis == Vec3::new(o, z, z) {
-        Mat3::rot_x(angle)
-    } else if axis == Vec3::new(z, o, z) {
-        Mat3::rot_y(angle)
-    } else if axis == Vec3::new(z, z, o) {
-        Mat3::rot_z(angle)
-    } else {
-        Mat3::axis_angle(axis, angle)
+    match coordinate_axis(axis) {
+        Some(k) => {
+            let (s, c) = angle.sin_cos();
+            Mat3::coordinate_rotation(k, s, c)
+        }
+        None => Mat3::axis_angle(axis, angle),
     }
 }
 
@@ -208,8 +220,17 @@ impl<T: Real> Joint<T> {
             }
             Joint::Universal { axis1, axis2 } => {
                 let r1 = axis_rotation(axis1, at(q, 0));
-                let r2 = axis_rotation(axis2, at(q, 1));
-                js.m = Se3::new(r1.mul_mat(&r2), Vec3::zeros());
+                let (r2, rot) = match coordinate_axis(axis2) {
+                    Some(k) => {
+                        let (s, c) = at(q, 1).sin_cos();
+                        (Mat3::coordinate_rotation(k, s, c), r1.mul_coordinate_rotation(k, s, c))
+                    }
+                    None => {
+                        let r2 = Mat3::axis_angle(axis2, at(q, 1));
+                        (r2, r1.mul_mat(&r2))
+                    }
+                };
+                js.m = Se3::new(rot, Vec3::zeros());
                 let a1c = r2.tr_mul_vec(axis1);
                 js.s[0] = Motion::new(Vec3::zeros(), a1c);
                 js.s[1] = Motion::new(Vec3::zeros(), axis2);

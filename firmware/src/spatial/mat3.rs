@@ -189,6 +189,41 @@ impl<T: Real> Mat3<T> {
             ],
         }
     }
+    /// The rotation about the coordinate axis `k` (0 = x, 1 = y, anything
+    /// else = z) by the angle whose sine and cosine are `s` and `c`.
+    #[inline(always)]
+    pub fn coordinate_rotation(k: usize, s: T, c: T) -> Self {
+        let (o, z) = (T::one(), T::zero());
+        match k {
+            0 => Mat3 { m: [[o, z, z], [z, c, -s], [z, s, c]] },
+            1 => Mat3 { m: [[c, z, s], [z, o, z], [-s, z, c]] },
+            _ => Mat3 { m: [[c, -s, z], [s, c, z], [z, z, o]] },
+        }
+    }
+    /// `self · R_k` for the rotation [`Mat3::coordinate_rotation`]`(k, s, c)`:
+    /// two columns of `self` rotate into each other (12 products instead of
+    /// the 27 of [`Mat3::mul_mat`]).
+    #[inline(always)]
+    pub fn mul_coordinate_rotation(&self, k: usize, s: T, c: T) -> Self {
+        let [c0, c1, c2] = [self.col(0), self.col(1), self.col(2)];
+        // R_k maps e_a to c e_a + s e_b and e_b to −s e_a + c e_b, (a, b) the
+        // axes after k in cyclic order
+        let rot = |pa: Vec3<T>, pb: Vec3<T>| (pa.scale(c) + pb.scale(s), pb.scale(c) - pa.scale(s));
+        match k {
+            0 => {
+                let (a, b) = rot(c1, c2);
+                Mat3::from_cols(c0, a, b)
+            }
+            1 => {
+                let (a, b) = rot(c2, c0);
+                Mat3::from_cols(b, c1, a)
+            }
+            _ => {
+                let (a, b) = rot(c0, c1);
+                Mat3::from_cols(a, b, c2)
+            }
+        }
+    }
     /// Rotation about x by `angle` (rad).
     #[inline]
     pub fn rot_x(angle: T) -> Self {

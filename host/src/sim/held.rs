@@ -233,7 +233,8 @@ impl<const NV: usize> HeldContacts<NV> {
             // the acceleration at q̈ = 0, gravity excluded (world frame)
             let oa = data.oa[body] - g;
             let e = p - Vec3::from_array(st.anchor);
-            // γ, J q̇ (the foot's velocity, which J's rows applied to v give) and the position error
+            // γ, J q̇ (the foot's velocity, which J's rows applied to v give)
+            // and the position error
             let (mut gamma, mut jv, mut err) = ([0.0; 6], [0.0; 6], [0.0; 6]);
             let yk = &mut self.y[nblk];
             match f.kind {
@@ -290,8 +291,10 @@ impl<const NV: usize> HeldContacts<NV> {
             let Some(ck) = self.tf.chain_array(bl.last) else { continue };
             let n = bl.len;
             match bl.rows {
-                3 => with_len!(n, N => lt_chain::<3, N, NV>(h, ck, y, &self.dinv, z, n), _ => lt_chain::<3, 0, NV>(h, ck, y, &self.dinv, z, n)),
-                _ => with_len!(n, N => lt_chain::<R_MAX, N, NV>(h, ck, y, &self.dinv, z, n), _ => lt_chain::<R_MAX, 0, NV>(h, ck, y, &self.dinv, z, n)),
+                3 => with_len!(n, N => lt_chain::<3, N, NV>(h, ck, y, &self.dinv, z, n),
+                    _ => lt_chain::<3, 0, NV>(h, ck, y, &self.dinv, z, n)),
+                _ => with_len!(n, N => lt_chain::<R_MAX, N, NV>(h, ck, y, &self.dinv, z, n),
+                    _ => lt_chain::<R_MAX, 0, NV>(h, ck, y, &self.dinv, z, n)),
             }
         }
         // the Delassus matrix Z Yᵀ = Y D⁻¹ Yᵀ (lower triangle), block by
@@ -301,7 +304,8 @@ impl<const NV: usize> HeldContacts<NV> {
                 let n = self.common[ba.foot * self.nfeet + bb.foot].min(ba.len).min(bb.len);
                 let (za, yb) = (&self.z[ia], &self.y[ib]);
                 let s = match (ba.rows, bb.rows) {
-                    (3, 3) => with_len!(n, N => delassus_block::<3, 3, N, NV>(za, yb, n), _ => delassus_block::<3, 3, 0, NV>(za, yb, n)),
+                    (3, 3) => with_len!(n, N => delassus_block::<3, 3, N, NV>(za, yb, n),
+                        _ => delassus_block::<3, 3, 0, NV>(za, yb, n)),
                     _ => delassus_block::<R_MAX, R_MAX, 0, NV>(za, yb, n),
                 };
                 for (i, si) in s.iter().enumerate().take(ba.rows) {
@@ -353,7 +357,8 @@ impl<const NV: usize> HeldContacts<NV> {
             let mut l = [0.0; R_MAX];
             l[..bl.rows].copy_from_slice(&b[bl.row..bl.row + bl.rows]);
             match bl.rows {
-                3 => with_len!(n, N => chain_tr_mul::<3, N, NV>(z, ck, &l, &mut x, n), _ => chain_tr_mul::<3, 0, NV>(z, ck, &l, &mut x, n)),
+                3 => with_len!(n, N => chain_tr_mul::<3, N, NV>(z, ck, &l, &mut x, n),
+                    _ => chain_tr_mul::<3, 0, NV>(z, ck, &l, &mut x, n)),
                 _ => chain_tr_mul::<R_MAX, 0, NV>(z, ck, &l, &mut x, n),
             }
         }
@@ -444,7 +449,12 @@ fn delassus_block<const RA: usize, const RB: usize, const N: usize, const NV: us
 /// `Σ_{p<n} z[p][r] u[ck[p]]` for the first `R` rows `z` of one foot along
 /// its chain `ck`.
 #[inline(always)]
-fn chain_mul<const R: usize, const N: usize, const NV: usize>(z: &ChainRows<NV>, ck: &[usize; NV], u: &[f64; NV], n: usize) -> [f64; R_MAX] {
+fn chain_mul<const R: usize, const N: usize, const NV: usize>(
+    z: &ChainRows<NV>,
+    ck: &[usize; NV],
+    u: &[f64; NV],
+    n: usize,
+) -> [f64; R_MAX] {
     let mut s = [0.0; R_MAX];
     for p in 0..len::<N, NV>(n) {
         let w = u[ck[p].min(NV - 1)];
