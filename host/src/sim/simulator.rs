@@ -47,6 +47,12 @@ pub struct Simulator<const NB: usize, const NV: usize> {
     steps: u64,
     evals_at_instant: usize,
     initialized: bool,
+    /// Spare buffers for the derivative and the event values at a step's
+    /// end, and the normalized state a sampled controller reads: kept so
+    /// that a step allocates nothing.
+    f_spare: Vec<f64>,
+    g_spare: Vec<f64>,
+    ctl_x: Vec<f64>,
 }
 
 impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
@@ -85,6 +91,9 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             steps: 0,
             evals_at_instant: 0,
             initialized: false,
+            f_spare: Vec::new(),
+            g_spare: Vec::new(),
+            ctl_x: Vec::new(),
         })
     }
 
@@ -192,17 +201,32 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
     /// Evaluate the dynamics at the current state (forces, torques, events).
     fn refresh(&mut self) -> Result<(), SimError> {
         self.sample_controller(true)?;
-        let n = self.x.len();
-        let mut f = vec![0.0; n];
-        let x = self.x.clone();
-        self.plant.rhs(self.t, &x, &mut f)?;
-        self.plant.foot_kinematics(&x[..self.plant.model.nq()], &x[self.plant.model.nq()..], &mut self.kin)?;
+        let mut f = self.spare_f();
+        self.plant.rhs(self.t, &self.x, &mut f)?;
+        let nq = self.plant.model.nq();
+        self.plant.foot_kinematics(&self.x[..nq], &self.x[nq..], &mut self.kin)?;
         self.update_positions();
-        let mut g = Vec::new();
+        let mut g = core::mem::take(&mut self.g_spare);
         event_values(&self.plant.feet, &self.plant.modes, &self.kin, &*self.plant.terrain, &self.plant.cfg, &mut g)?;
-        self.g0 = g;
-        self.f0 = Some(f);
+        self.keep_step_end(f, g);
         Ok(())
+    }
+
+    /// A zeroed derivative buffer of the state's length (a spare one).
+    fn spare_f(&mut self) -> Vec<f64> {
+        let mut f = core::mem::take(&mut self.f_spare);
+        f.clear();
+        f.resize(self.x.len(), 0.0);
+        f
+    }
+
+    /// Keep the derivative and the event values at the current state,
+    /// keeping the old buffers as spares.
+    fn keep_step_end(&mut self, f: Vec<f64>, g: Vec<f64>) {
+        if let Some(old) = self.f0.replace(f) {
+            self.f_spare = old;
+        }
+        self.g_spare = core::mem::replace(&mut self.g0, g);
     }
 
     fn update_positions(&mut self) {
@@ -219,13 +243,17 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         };
         if force || self.t >= self.next_control - 1e-12 * p.max(1.0) {
             let nq = self.plant.model.nq();
-            let mut qn = self.x[..nq].to_vec();
-            self.plant.model.normalize(&mut qn)?;
-            let v = self.x[nq..].to_vec();
-            let mut tau = vec![0.0; v.len()];
-            self.plant.held_tau = None;
-            self.plant.torques(self.t, &qn, &v, &mut tau)?;
+            let mut x = core::mem::take(&mut self.ctl_x);
+            x.clone_from(&self.x);
+            self.plant.model.normalize(&mut x[..nq])?;
+            let (qn, v) = x.split_at(nq);
+            // the last torques' buffer, not held while the controller runs
+            let mut tau = self.plant.held_tau.take().unwrap_or_default();
+            tau.clear();
+            tau.resize(v.len(), 0.0);
+            self.plant.torques(self.t, qn, v, &mut tau)?;
             self.plant.held_tau = Some(tau);
+            self.ctl_x = x;
             if !force || self.t >= self.next_control - 1e-12 * p.max(1.0) {
                 while self.next_control <= self.t + 1e-12 * p.max(1.0) {
                     self.next_control += p;
@@ -404,8 +432,8 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         let cfg = self.plant.cfg.clone();
         let ctl = cfg.step_control();
         let n = self.x.len();
-        let mut f1 = vec![0.0; n];
-        let mut g1 = Vec::new();
+        let mut f1 = self.spare_f();
+        let mut g1 = core::mem::take(&mut self.g_spare);
         // 1. a step (adaptive: until accepted)
         let (h, h_next) = loop {
             let h = match cfg.integrator {
@@ -520,8 +548,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             self.h = h_next;
         }
         let _ = h;
-        self.f0 = Some(f1);
-        self.g0 = g1;
+        self.keep_step_end(f1, g1);
         self.steps += 1;
         self.update_positions();
         // refresh the sliding directions
