@@ -279,9 +279,11 @@ impl<const NV: usize> HeldContacts<NV> {
         Ok(k)
     }
 
-    /// `Y = J L⁻¹` (in place of `J`) and the lower triangle of the Delassus
-    /// matrix `Y D⁻¹ Yᵀ` (into `del`), block by block over the dofs that move
-    /// both feet (a prefix of both chains).
+    /// `Y = J L⁻¹` (in place of `J`), `Z = Y D⁻¹` and the lower triangle of
+    /// the Delassus matrix `Z Yᵀ` (into `del`), block by block over the dofs
+    /// that move both feet (a prefix of both chains). Not inlined, as
+    /// [`HeldContacts::foot_rows`]: `prepare`'s code stays small and its
+    /// profile readable.
     #[inline(never)]
     fn delassus(&mut self) {
         let blocks = &self.blocks[..self.nblk];
