@@ -42,6 +42,12 @@ codegen-units = 4
 lto = "thin"
 EOF
 
+# FloatingBase and ROOT_JOINT, taken from host/src/robots/mod.rs as they are
+floating_base() {
+  echo '#[derive(Clone, Copy, Debug, PartialEq, Eq)]'
+  sed -n '/^pub enum FloatingBase/,/^}/p; /^impl FloatingBase/,/^}/p; /^pub const ROOT_JOINT/p' "$repo/host/src/robots/mod.rs"
+}
+
 cat > "$dir/src/lib.rs" <<EOF
 //! The simulator and the quadruped of strider-host, compiled by path.
 #![allow(dead_code, unused_imports)]
@@ -54,19 +60,7 @@ pub mod robots {
     pub const NV: usize = 32;
     pub type RobotModel = Model<f64, NB, NV>;
     pub type RobotData = Data<f64, NB, NV>;
-    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-    pub enum FloatingBase { Fixed, FreeFlyer, FreeFlyerBryant, Planar }
-    impl FloatingBase {
-        pub fn joint(self) -> Option<Joint<f64>> {
-            match self {
-                FloatingBase::Fixed => None,
-                FloatingBase::FreeFlyer => Some(Joint::FreeFlyer),
-                FloatingBase::FreeFlyerBryant => Some(Joint::FreeFlyerBryant),
-                FloatingBase::Planar => Some(Joint::Planar),
-            }
-        }
-    }
-    pub const ROOT_JOINT: &str = "root_joint";
+$(floating_base)
     #[derive(Debug, thiserror::Error)]
     #[error("{what}: {source:?}")]
     pub struct RobotError { what: String, source: ModelError }
