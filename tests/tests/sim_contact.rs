@@ -154,3 +154,46 @@ fn impact_map_zeroes_normal_velocity_and_conserves_projected_momentum() {
         }
     }
 }
+
+/// A torque step that makes a held foot pull releases it at once: the forces
+/// change with every controller sample, and a foot whose normal force is
+/// already negative at the start of a step (no zero crossing inside it) is
+/// released before the step, never held pulling (before the fix the trot's
+/// swing feet stayed glued to the ground in the emulator).
+#[test]
+fn a_torque_step_that_pulls_a_foot_releases_it() {
+    use strider_host::sim::{Controller, ContactState};
+    let m = quadruped::quadruped_quaternion().unwrap();
+    let q0 = quadruped::standing_configuration_quaternion().to_vec();
+    let feet: Vec<(&str, strider_firmware::dynamics::ContactKind)> =
+        quadruped::FEET.iter().map(|f| (*f, strider_firmware::dynamics::ContactKind::Point)).collect();
+    let mut released_any = false;
+    for sign in [1.0, -1.0] {
+        let mut pd = PdHold::new(&m, &q0, 2.0, 0.05);
+        let mut sim: Simulator<24, 32> = Simulator::new(m.clone(), &feet, SimConfig::rk4(1e-3)).unwrap();
+        sim.set_controller(move |t: f64, q: &[f64], v: &[f64], c: &[ContactState], out: &mut [f64]| {
+            pd.torques(t, q, v, c, out);
+            if t >= 0.1 {
+                // the front-left hip flexion and knee (dofs 7 and 8) at their 1 N·m limit
+                out[7] += sign;
+                out[8] += sign;
+            }
+        });
+        sim.set_state(0.0, &q0, &vec![0.0; m.nv()]).unwrap();
+        let mut released_at = None;
+        while sim.time() < 0.15 - 1e-12 {
+            sim.step(0.15).unwrap();
+            for (i, c) in sim.contacts().iter().enumerate() {
+                if c.mode != ContactMode::Free {
+                    assert!(c.force[2] >= -1e-6, "sign {sign}: foot {i} held pulling ({} N) at t = {}", c.force[2], sim.time());
+                }
+            }
+            if released_at.is_none() && sim.contacts()[0].mode == ContactMode::Free {
+                released_at = Some(sim.time());
+            }
+        }
+        eprintln!("sign {sign}: FL released at {released_at:?}");
+        released_any |= released_at.is_some();
+    }
+    assert!(released_any, "one of the two torque steps lifts the front-left foot");
+}

@@ -125,6 +125,23 @@ impl<T: Real> Mat3<T> {
     pub fn congruence(&self, s: &Self) -> Self {
         self.mul_mat(s).mul_mat(&self.transpose())
     }
+    /// `self · S · selfᵀ` for a symmetric `S` (only its lower triangle and
+    /// diagonal are read): the six distinct entries, mirrored, so the result
+    /// is exactly symmetric (45 products instead of the 54 of
+    /// [`Mat3::congruence`]).
+    #[inline]
+    pub fn congruence_sym(&self, s: &Self) -> Self {
+        let [[s00, _, _], [s10, s11, _], [s20, s21, s22]] = s.m;
+        let cols = [Vec3::new(s00, s10, s20), Vec3::new(s10, s11, s21), Vec3::new(s20, s21, s22)];
+        let [r0, r1, r2] = [self.row(0), self.row(1), self.row(2)];
+        // the rows of a = R S (S symmetric: its rows are its columns)
+        let a = |r: Vec3<T>| Vec3::new(r.dot(cols[0]), r.dot(cols[1]), r.dot(cols[2]));
+        let (a0, a1, a2) = (a(r0), a(r1), a(r2));
+        // (a Rᵀ)_ij = a_i · r_j, for i ≥ j
+        let (m00, m10, m11) = (a0.dot(r0), a1.dot(r0), a1.dot(r1));
+        let (m20, m21, m22) = (a2.dot(r0), a2.dot(r1), a2.dot(r2));
+        Mat3 { m: [[m00, m10, m20], [m10, m11, m21], [m20, m21, m22]] }
+    }
     /// `Rᵀ S R` for a rotation `R = self`.
     #[inline]
     pub fn congruence_tr(&self, s: &Self) -> Self {
@@ -170,6 +187,41 @@ impl<T: Real> Mat3<T> {
                 [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
                 [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
             ],
+        }
+    }
+    /// The rotation about the coordinate axis `k` (0 = x, 1 = y, anything
+    /// else = z) by the angle whose sine and cosine are `s` and `c`.
+    #[inline(always)]
+    pub fn coordinate_rotation(k: usize, s: T, c: T) -> Self {
+        let (o, z) = (T::one(), T::zero());
+        match k {
+            0 => Mat3 { m: [[o, z, z], [z, c, -s], [z, s, c]] },
+            1 => Mat3 { m: [[c, z, s], [z, o, z], [-s, z, c]] },
+            _ => Mat3 { m: [[c, -s, z], [s, c, z], [z, z, o]] },
+        }
+    }
+    /// `self · R_k` for the rotation [`Mat3::coordinate_rotation`]`(k, s, c)`:
+    /// two columns of `self` rotate into each other (12 products instead of
+    /// the 27 of [`Mat3::mul_mat`]).
+    #[inline(always)]
+    pub fn mul_coordinate_rotation(&self, k: usize, s: T, c: T) -> Self {
+        let [c0, c1, c2] = [self.col(0), self.col(1), self.col(2)];
+        // R_k maps e_a to c e_a + s e_b and e_b to −s e_a + c e_b, (a, b) the
+        // axes after k in cyclic order
+        let rot = |pa: Vec3<T>, pb: Vec3<T>| (pa.scale(c) + pb.scale(s), pb.scale(c) - pa.scale(s));
+        match k {
+            0 => {
+                let (a, b) = rot(c1, c2);
+                Mat3::from_cols(c0, a, b)
+            }
+            1 => {
+                let (a, b) = rot(c2, c0);
+                Mat3::from_cols(b, c1, a)
+            }
+            _ => {
+                let (a, b) = rot(c0, c1);
+                Mat3::from_cols(a, b, c2)
+            }
         }
     }
     /// Rotation about x by `angle` (rad).
