@@ -104,7 +104,9 @@ fn pil_table_5_cycles_in_qemu_matches_sil() {
     // every Track and Hold step was counted by the board, none in SIL
     assert!(sil.instructions_per_step.is_none());
     let track = pil.instructions_per_step.expect("instructions per Track step");
-    assert_eq!(track.steps, pil.track_steps);
+    // Track steps: the approach to the table's first sample, then the gait
+    let approach = ((pil.gait_start_s.unwrap() - pil.start_s.unwrap()) * 1e3).round() as u64;
+    assert_eq!(track.steps, pil.track_steps + approach, "{track:?}");
     let hold = pil.instructions_per_hold_step.expect("instructions per Hold step");
     assert!(hold.steps > 50, "{hold:?}");
     // the budget for the whole step on the quadruped

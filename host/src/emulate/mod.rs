@@ -198,7 +198,7 @@ pub struct EmulateReport {
     pub missed_transitions: u32,
     /// Gait cycles completed by the firmware's clock.
     pub cycles_completed: u32,
-    /// Control steps run in Track.
+    /// Control steps of the gait in Track (after the approach).
     pub track_steps: u64,
     /// The posture the robot stood in before `Start`.
     pub stance: String,
