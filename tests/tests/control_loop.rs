@@ -310,6 +310,14 @@ fn nan_and_out_of_range_measurements_end_in_damping_then_fault() {
         ("roll beyond pi", Box::new(|m: &mut Measurement<NV>| m.q[3] = 4.0)),
     ] {
         let mut r = tracking_rig();
+        // an overspeed must persist (an impact's spike is a motion): damping
+        // on its overspeed_steps-th step, not before
+        let persist = if what == "overspeed" { r.ctl.config().overspeed_steps } else { 1 };
+        for _ in 1..persist {
+            let mut m = Measurement::at_rest(r.t_us, standing_q());
+            poke(&mut m);
+            assert_eq!(r.step_with(m).mode, ControlMode::Track, "{what}: damping before the overspeed persisted");
+        }
         let mut m = Measurement::at_rest(r.t_us, standing_q());
         poke(&mut m);
         let out = r.step_with(m);

@@ -58,13 +58,12 @@ fn emulate_standing_pose_is_held_for_1_5_s() {
     assert!(!r.fell && r.final_mode == "Hold" && r.final_height_m > 0.10, "{r:?}");
 }
 
-/// The trot's tracking bound. The table's feed-forward is the inverse
-/// dynamics of the planned motion, but the point feet do not move as planned
-/// (the swing feet stay on the ground at 6 mm clearance, see the report), so
-/// PD (kp = 6 N·m/rad) carries the difference by its error: ~0.3 N·m on a
-/// knee gives 0.05 rad; swing adds the lag of kd/kp ≈ 3 ms at the peak joint
-/// speed (~2.5 rad/s: ~0.01 rad). Measured: RMS 0.046, max 0.11 rad. Bounds
-/// RMS 0.08 rad, max 0.2 rad.
+/// The trot's tracking bounds, for when the trot stays up (it does not yet,
+/// see the ignore reason): PD (kp = 6 N·m/rad) carries a feed-forward
+/// mismatch of ~0.3 N·m on a knee with 0.05 rad of error, swing adds the lag
+/// of kd/kp ≈ 3 ms at the peak joint speed (~2.5 rad/s: ~0.01 rad). Bounds
+/// RMS 0.08 rad, max 0.2 rad. (The RMS 0.046 / max 0.11 rad once measured
+/// here were on glued swing feet, a simulator bug since fixed.)
 const RMS_BOUND: f64 = 0.08;
 const MAX_BOUND: f64 = 0.2;
 
@@ -82,11 +81,9 @@ fn emulate_trot_20_cycles_pd_does_not_fall() {
     for (j, m) in r.tracking_max_rad.iter().enumerate() {
         assert!(*m < MAX_BOUND, "joint {j}: max {m}");
     }
-    // the table plans 2 cm per cycle of stance-foot travel; the swing feet
-    // do not leave the ground (6 mm clearance, the knee speed limit), so the
-    // distance walked is only bounded (no runaway, no backward drift beyond a
-    // stride): the trot does not walk yet
-    assert!(r.planned_distance_m > 0.3 && r.planned_distance_m < 0.5, "{}", r.planned_distance_m);
+    // the table plans 2 cm of stance-foot travel per stance, two stances per
+    // cycle: 0.8 m in 20 cycles
+    assert!(r.planned_distance_m > 0.7 && r.planned_distance_m < 0.9, "{}", r.planned_distance_m);
     assert!(r.distance_m > -0.02 && r.distance_m < 1.5 * r.planned_distance_m, "{}", r.distance_m);
     assert!(r.min_s_h.is_some());
 }
@@ -242,6 +239,7 @@ fn emulate_tune() {
             "period" => p.period = x,
             "samples" => p.samples = x as usize,
             "stride" => p.stride = x,
+            "duty" => p.duty = x,
             "clearance" => p.clearance = x,
             "height" => p.height = x,
             "foot_x" => p.foot_x = x,
@@ -253,9 +251,30 @@ fn emulate_tune() {
             "mc" => opts.measured_contacts = x != 0.0,
             "stand" => p.stand = x != 0.0,
             "bob" => p.bob = x,
+            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "bkp" | "bkd" | "ctkp" | "ctkd" => {}
             _ => panic!("{k}"),
         }
     }
+    // firmware settings, read again inside the (non-capturing) hook
+    opts.configure = Some(|c| {
+        for kv in std::env::var("STRIDER_TUNE").unwrap_or_default().split_whitespace() {
+            let (k, v) = kv.split_once('=').unwrap();
+            let x: f32 = v.parse().unwrap_or(0.0);
+            match k {
+                "kv" => c.placement_gain = x,
+                "ptau" => c.placement_tau = x,
+                "pmax" => c.placement_max = x,
+                "pspeed" => c.placement_speed = x,
+                "spin" => c.spin_up_s = x,
+                "level" => c.placement_level = x,
+                "bkp" => c.base_kp = x,
+                "bkd" => c.base_kd = x,
+                "ctkp" => c.ct_kp = x,
+                "ctkd" => c.ct_kd = x,
+                _ => {}
+            }
+        }
+    });
     let t = trot_table(&p);
     let worst = t.samples.iter().flat_map(|s| s.qd.iter().zip(t.joints.iter()).map(|(v, j)| v.abs() / j.qd_max)).fold(0.0f32, f32::max);
     let ffmax = t.samples.iter().flat_map(|s| s.tau_ff.iter()).fold(0.0f32, |a, b| a.max(b.abs()));

@@ -197,3 +197,36 @@ fn a_torque_step_that_pulls_a_foot_releases_it() {
     }
     assert!(released_any, "one of the two torque steps lifts the front-left foot");
 }
+
+/// A foot released inside the ground (a held foot sits below it by the
+/// integration error) still touches down when it is pushed further in:
+/// before the fix its touchdown function started negative and never crossed
+/// zero, and the robot fell through the ground (the demo trot's open-loop
+/// replay sank the torso to z = −0.37 m).
+#[test]
+fn a_foot_released_inside_the_ground_touches_down_again() {
+    let m = quadruped::quadruped_quaternion().unwrap();
+    let mut q0 = quadruped::standing_configuration_quaternion().to_vec();
+    let depth = 5e-8;
+    q0[2] -= depth;
+    let feet: Vec<(&str, strider_firmware::dynamics::ContactKind)> =
+        quadruped::FEET.iter().map(|f| (*f, strider_firmware::dynamics::ContactKind::Point)).collect();
+    let mut sim: Simulator<24, 32> = Simulator::new(m.clone(), &feet, SimConfig::rk4(1e-3)).unwrap();
+    sim.set_controller(PdHold::new(&m, &q0, 2.0, 0.05));
+    // the feet 50 nm inside the ground, the robot rising at 10 µm/s: the
+    // impact releases every foot (its impulse would pull), gravity turns the
+    // robot round 1 µs later, 1e-11 m higher: back into the ground
+    let mut v0 = vec![0.0; m.nv()];
+    v0[2] = 1e-5;
+    sim.set_state(0.0, &q0, &v0).unwrap();
+    assert!(sim.contacts().iter().all(|c| c.mode == ContactMode::Free), "{:?}", sim.contacts());
+    while sim.time() < 0.2 - 1e-12 {
+        sim.step(0.2).unwrap();
+    }
+    let held = sim.contacts().iter().filter(|c| c.mode != ContactMode::Free).count();
+    let lowest = sim.contacts().iter().map(|c| c.position[2]).fold(f64::INFINITY, f64::min);
+    eprintln!("after 0.2 s: {held} feet held, lowest foot at {lowest:e} m, base z {}", sim.q()[2]);
+    assert_eq!(held, 4, "every foot touched down again: {:?}", sim.contacts());
+    assert!(lowest > -1e-6, "no foot sank: {lowest}");
+    assert!((sim.q()[2] - q0[2]).abs() < 5e-3, "base z {} vs {}", sim.q()[2], q0[2]);
+}

@@ -58,6 +58,21 @@ pub struct ControlConfig {
     /// Track entered from Hold: the gait clock's spin-up from rest to full
     /// pace after the move, s (0: full pace at once).
     pub spin_up_s: f32,
+    /// Foot placement ([`super::foot_placement`]): swing feet land
+    /// `placement_gain` × the torso's horizontal velocity error further, s
+    /// (0: off, the default: see the module for what it did and did not do
+    /// in the emulator; about `√(h/g)` ≈ 0.1 s for the built-in quadruped).
+    pub placement_gain: f32,
+    /// The lag of a swing foot's placement offset behind its target, s.
+    pub placement_tau: f32,
+    /// The largest placement offset, m.
+    pub placement_max: f32,
+    /// The fastest a placement offset moves (on top of the table's swing), m/s.
+    pub placement_speed: f32,
+    /// Levelling of the legs' references against the torso's measured roll
+    /// and pitch (dimensionless, 0: off, 1: full; see
+    /// [`super::foot_placement`]).
+    pub placement_level: f32,
     /// Damping mode: `τ = −d q̇`, N·m·s/rad.
     pub damping: f32,
     /// Actuator characteristic lines (eq. 9), per actuated joint.
@@ -75,8 +90,14 @@ pub struct ControlConfig {
     /// this (rad) is a fall.
     pub joint_limit_margin: f32,
     /// A measured joint speed above this multiple of its limit is out of range
-    /// (a sensor fault, not a motion).
+    /// (a sensor fault, not a motion) …
     pub overspeed_factor: f32,
+    /// … when it lasts this many steps: a foot's touchdown (an impact) makes
+    /// a light leg's joint speeds jump for a step or two (measured in the
+    /// emulator: 12–13 rad/s on the quadruped's knees after a
+    /// swing foot scuffed the ground, against 4 × 2.84 rad/s), which is a
+    /// motion, not a broken sensor.
+    pub overspeed_steps: u16,
     /// Bad measurements lasting this many steps in damping end in the fault mode.
     pub sensor_fault_steps: u16,
     /// Swing-tip speed for S_H's `H_max`, m/s.
@@ -125,6 +146,11 @@ impl ControlConfig {
             approach_speed: 0.5,
             approach_min_s: 0.2,
             spin_up_s: 0.0,
+            placement_gain: 0.0,
+            placement_tau: 0.03,
+            placement_max: 0.03,
+            placement_speed: 0.1,
+            placement_level: 0.0,
             damping: DEFAULT_KD,
             actuators,
             tilt_max: 0.7,
@@ -133,6 +159,7 @@ impl ControlConfig {
             fall_steps: 20,
             joint_limit_margin: 0.1,
             overspeed_factor: 4.0,
+            overspeed_steps: 10,
             sensor_fault_steps: 100,
             v_tip_max: 0.3,
             ground_z: 0.0,

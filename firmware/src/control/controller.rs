@@ -4,11 +4,12 @@ use super::approach::{self, Approach};
 use super::computed_torque::{computed_torque, contact_points};
 use super::config::{joint_limits, ControlConfig, Law};
 use super::contact_forces::{ContactForces, FootPoint};
+use super::foot_placement::FootPlacement;
 use super::interpolate::Interpolator;
 use super::limits::clamp_torques;
 use super::measurement::Measurement;
 use super::mode::{CauseExt, ControlMode, Transition};
-use super::monitor::{check_measurement, FallDetector};
+use super::monitor::{check_measurement, joint_overspeed, FallDetector};
 use super::pd::{damping, pd_feed_forward};
 use super::phase::{Advance, GaitClock};
 use super::port::LinkPort;
@@ -158,7 +159,10 @@ pub struct Controller<const NB: usize, const NV: usize> {
     /// The running approach to the table's first sample.
     approach: Option<Approach>,
     fall: FallDetector,
+    placement: FootPlacement,
     bad_steps: u16,
+    /// Consecutive steps with a joint beyond its overspeed bound.
+    overspeed_steps: u16,
     out: StepOutput,
     log: Deque<Transition, TRANSITION_LOG>,
     stats: ControlStats,
@@ -207,7 +211,9 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             approach_pending: false,
             approach: None,
             fall: FallDetector::default(),
+            placement: FootPlacement::default(),
             bad_steps: 0,
+            overspeed_steps: 0,
             out: StepOutput::new(nj),
             log: Deque::new(),
             stats: ControlStats::default(),
@@ -281,11 +287,13 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 }
                 self.hold_contacts = m.contacts.unwrap_or(self.all_feet());
                 self.fall.reset();
+                self.placement.reset();
             }
             ControlMode::Track => {
                 self.clock.reset();
                 self.interp.reset();
                 self.fall.reset();
+                self.placement.reset();
                 self.approach_pending = t.from == ControlMode::Hold && (self.config.approach_speed > 0.0 || self.config.spin_up_s > 0.0);
                 self.approach = None;
             }
@@ -319,7 +327,10 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
 
         // 2. safety events: measurement, then watchdog
         let mut safety = false;
-        match check_measurement(&self.model, &self.config, m) {
+        self.overspeed_steps = if joint_overspeed(&self.model, &self.config, m) { self.overspeed_steps.saturating_add(1) } else { 0 };
+        let overspeed = self.overspeed_steps >= self.config.overspeed_steps.max(1);
+        let checked = check_measurement(m).and(if overspeed { Err(TransitionCause::OutOfRange) } else { Ok(()) });
+        match checked {
             Err(c) => {
                 self.bad_steps = self.bad_steps.saturating_add(1);
                 let cause = if self.mode == ControlMode::Damp && self.bad_steps >= self.config.sensor_fault_steps { TransitionCause::SensorLost } else { c };
@@ -480,6 +491,10 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 return Err(TransitionCause::Internal);
             }
             self.approach_reference(&mut r);
+            if self.approach.is_none() {
+                let feet = self.foot_frames.get(..self.nfeet).unwrap_or(&[]);
+                self.placement.apply(&self.model, &mut self.data, &self.config, feet, &m.q, &m.v, &mut r).map_err(|_| TransitionCause::Internal)?;
+            }
             r
         };
         if let Some(c) = m.contacts {

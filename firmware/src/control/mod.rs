@@ -57,6 +57,7 @@ pub mod config;
 pub mod contact_forces;
 pub mod controller;
 pub mod description;
+pub mod foot_placement;
 pub mod interpolate;
 pub mod limits;
 pub mod measurement;

@@ -17,13 +17,10 @@ const BASE_SPEED: f32 = 1.0e2;
 
 /// Checks a measurement: every value finite (`TransitionCause::NotFinite`), Bryant
 /// roll and pitch within ±π, the base within [`BASE_RANGE`], base rates within
-/// [`BASE_SPEED`], joint speeds within `overspeed_factor` times their limits
-/// (`TransitionCause::OutOfRange`).
-pub fn check_measurement<const NB: usize, const NV: usize>(
-    model: &Model<f32, NB, NV>,
-    config: &ControlConfig,
-    m: &Measurement<NV>,
-) -> Result<(), TransitionCause> {
+/// [`BASE_SPEED`] (`TransitionCause::OutOfRange`). Joint speeds are checked by
+/// [`joint_overspeed`], whose verdict must persist
+/// ([`ControlConfig::overspeed_steps`]).
+pub fn check_measurement<const NV: usize>(m: &Measurement<NV>) -> Result<(), TransitionCause> {
     if !m.q.iter().chain(m.v.iter()).all(|x| x.is_finite()) {
         return Err(TransitionCause::NotFinite);
     }
@@ -31,17 +28,16 @@ pub fn check_measurement<const NB: usize, const NV: usize>(
     let base_q_ok = m.q.iter().take(6).enumerate().all(|(k, x)| if k < 3 { x.abs() <= BASE_RANGE } else { x.abs() <= 4.0 * pi });
     let tilt_ok = m.q.get(3..5).is_some_and(|a| a.iter().all(|x| x.abs() <= pi));
     let base_v_ok = m.v.iter().take(6).all(|x| x.abs() <= BASE_SPEED);
-    let joints_ok = m
-        .v
-        .iter()
-        .skip(6)
-        .zip(super::config::joint_limits(model))
-        .all(|(v, (_, vmax))| !(v.abs() > config.overspeed_factor * vmax));
-    if base_q_ok && tilt_ok && base_v_ok && joints_ok {
+    if base_q_ok && tilt_ok && base_v_ok {
         Ok(())
     } else {
         Err(TransitionCause::OutOfRange)
     }
+}
+
+/// Whether a measured joint speed exceeds `overspeed_factor` times its limit.
+pub fn joint_overspeed<const NB: usize, const NV: usize>(model: &Model<f32, NB, NV>, config: &ControlConfig, m: &Measurement<NV>) -> bool {
+    m.v.iter().skip(6).zip(super::config::joint_limits(model)).any(|(v, (_, vmax))| v.abs() > config.overspeed_factor * vmax)
 }
 
 /// The torso's tilt (rad): the angle between its z axis and the world's, from

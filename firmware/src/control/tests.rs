@@ -261,3 +261,72 @@ fn default_kd_is_stable_on_the_lightest_joint_with_one_period_of_delay() {
     assert!(k < 1.0 / 1.5, "kd·dt/I = {k}");
     assert!(config.damping * config.dt() / i < 1.0 / 1.5);
 }
+
+/// Foot placement: a torso drifting sideways at 0.2 m/s with kv = 0.1 s
+/// moves the swing feet 2 cm sideways (in the world, to first order through
+/// the leg jacobian) once the lag has settled, leaves the stance feet alone;
+/// a torso rolled by 0.05 rad gets its swing feet levelled (back to where
+/// the level plan has them in the world), stance feet untouched.
+#[test]
+fn foot_placement_moves_swing_feet_by_the_velocity_error_and_levels_them() {
+    use super::foot_placement::FootPlacement;
+    use crate::dynamics::frame_placement;
+    let model = quadruped::model::<f32>().unwrap();
+    let mut data: Data<f32, { quadruped::NB }, { quadruped::NV }> = Data::default();
+    let feet_at = |q: &[f32; quadruped::NV], data: &mut Data<f32, { quadruped::NB }, { quadruped::NV }>| {
+        forward_kinematics(&model, data, q, None, None).unwrap();
+        quadruped::FOOT_FRAMES.map(|f| frame_placement(&model, data, f).unwrap().trans)
+    };
+    let q = standing();
+    let plan = || {
+        let mut r = Reference::new();
+        r.n = 12;
+        r.q[..12].copy_from_slice(&quadruped::standing_joint_angles());
+        r.contacts = 0b1001; // FL, HR stance; FR, HL swing
+        r
+    };
+    // 1. velocity error (the plan's stance feet are at rest: planned velocity 0)
+    let mut c = ControlConfig::for_model(&model);
+    (c.placement_gain, c.placement_tau, c.placement_speed, c.placement_max) = (0.1, 0.01, 10.0, 0.05);
+    let mut v = [0.0f32; quadruped::NV];
+    v[1] = 0.2;
+    let mut p = FootPlacement::default();
+    let mut r = plan();
+    for _ in 0..200 {
+        r = plan();
+        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &q, &v, &mut r).unwrap();
+    }
+    let mut moved = q;
+    moved[6..].copy_from_slice(&r.q[..12]);
+    let (before, after) = (feet_at(&q, &mut data), feet_at(&moved, &mut data));
+    for k in [1, 2] {
+        let d = after[k] - before[k];
+        assert!((d.y - 0.02).abs() < 2e-3 && d.x.abs() < 2e-3 && d.z.abs() < 2e-3, "swing foot {k}: {d:?}");
+        assert!((p.offset(k).y - 0.02).abs() < 1e-4, "{:?}", p.offset(k));
+    }
+    for k in [0, 3] {
+        assert!((after[k] - before[k]).norm() < 1e-6, "stance foot {k} moved");
+    }
+    // 2. levelling of a rolled torso: the swing feet return to their
+    //    level-torso world positions relative to the torso origin
+    let mut c = ControlConfig::for_model(&model);
+    (c.placement_level, c.placement_tau, c.placement_speed) = (1.0, 0.01, 10.0);
+    let mut rolled = q;
+    rolled[3] = 0.05;
+    let mut p = FootPlacement::default();
+    let v = [0.0f32; quadruped::NV];
+    for _ in 0..200 {
+        r = plan();
+        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &rolled, &v, &mut r).unwrap();
+    }
+    let mut levelled = rolled;
+    levelled[6..].copy_from_slice(&r.q[..12]);
+    let (level, tilted, fixed) = (feet_at(&q, &mut data), feet_at(&rolled, &mut data), feet_at(&levelled, &mut data));
+    for k in [1, 2] {
+        let (want, was, got) = (level[k], tilted[k], fixed[k]);
+        assert!((got - want).norm() < 0.25 * (was - want).norm(), "swing foot {k}: {got:?} vs level {want:?} (tilted {was:?})");
+    }
+    for k in [0, 3] {
+        assert!((fixed[k] - tilted[k]).norm() < 1e-6, "stance foot {k} moved");
+    }
+}

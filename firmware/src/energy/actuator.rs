@@ -14,6 +14,16 @@
 //! line. An optional peak torque (the drive's current limit) cuts the
 //! triangle at `|u| = u_peak`, which adds the corner
 //! `(θ̇_c, u_peak)`, `θ̇_c = θ̇_max − u_peak m / (G² η)`.
+//!
+//! The torque the actuator delivers ([`ActuatorLine::clamp`], the firmware's
+//! and the simulator's model) is not symmetric: the line limits a motor that
+//! drives the joint (`u θ̇ ≥ 0`); one that brakes it (`u θ̇ < 0`) has the
+//! back-EMF on its side (a DC motor at zero voltage still brakes with
+//! `−k² ω / R`), so only the drive's current limit bounds it: the stall
+//! torque, or the peak torque if lower. With the symmetric triangle a joint
+//! beyond `θ̇_max` could not be slowed at all: in the emulator a quadruped's
+//! knee knocked off the ground spun freely at 17–22 rad/s (its line ends at
+//! 5.7 rad/s) with every command clamped to zero.
 
 use crate::scalar::Real;
 
@@ -82,11 +92,23 @@ impl<T: Real> ActuatorLine<T> {
         }
     }
 
-    /// The commanded torque `u` (N·m) clamped to the limit at joint speed `dq`
-    /// (rad/s): what the actuator can deliver (the simulator's and the
-    /// firmware's actuator model). Continuous; its derivative jumps at the limit.
+    /// The commanded torque `u` (N·m) clamped to what the actuator can
+    /// deliver at joint speed `dq` (rad/s), the firmware's actuator model:
+    /// driving (`u dq ≥ 0`) up to [`ActuatorLine::torque_limit`], braking
+    /// (`u dq < 0`) up to the stall torque (capped by the peak torque), see
+    /// the module docs. Continuous in `u`; jumps at `dq = 0` only where the
+    /// two bounds differ (never at rest: both are the stall torque there).
     pub fn clamp(&self, u: T, dq: T) -> T {
-        let l = self.torque_limit(dq);
+        let braking = (u > T::zero() && dq < T::zero()) || (u < T::zero() && dq > T::zero());
+        let l = if braking {
+            let stall = self.stall_torque();
+            match self.peak_torque {
+                Some(p) => stall.min(p),
+                None => stall,
+            }
+        } else {
+            self.torque_limit(dq)
+        };
         u.max(-l).min(l)
     }
 
@@ -126,10 +148,16 @@ mod tests {
         // corner (θ̇_max, 0), and beyond
         assert_eq!(a.clamp(10.0, 5.0), 0.0);
         assert_eq!(a.clamp(-10.0, -7.0), 0.0);
-        // on the line, both directions of speed and torque
+        // driving: on the line, both directions of speed and torque
         assert!((a.clamp(10.0, 2.5) - 2.0).abs() < 1e-15);
-        assert!((a.clamp(10.0, -2.5) - 2.0).abs() < 1e-15);
-        assert!((a.clamp(-10.0, 2.5) + 2.0).abs() < 1e-15);
+        assert!((a.clamp(-10.0, -2.5) + 2.0).abs() < 1e-15);
+        // braking: the stall torque, also beyond the no-load speed
+        assert!((a.clamp(10.0, -2.5) - 4.0).abs() < 1e-15);
+        assert!((a.clamp(-10.0, 2.5) + 4.0).abs() < 1e-15);
+        assert!((a.clamp(-10.0, 7.0) + 4.0).abs() < 1e-15);
+        assert_eq!(a.clamp(-3.0, 7.0), -3.0);
+        // the symmetric limit of eq. 9 (the optimizer's) is the line
+        assert!((a.torque_limit(-2.5) - 2.0).abs() < 1e-15);
         // inside: untouched
         assert_eq!(a.clamp(1.0, 2.5), 1.0);
         // the constraint values vanish on the corners and are negative outside
@@ -150,6 +178,7 @@ mod tests {
         assert!((a.clamp(10.0, 0.0) - 3.0).abs() < 1e-15);
         assert!((a.clamp(10.0, 1.0) - 3.0).abs() < 1e-15);
         assert!((a.clamp(-10.0, 1.25) + 3.0).abs() < 1e-15);
+        assert!((a.clamp(-10.0, 6.0) + 3.0).abs() < 1e-15, "braking: the peak torque");
         assert!((a.clamp(10.0, 2.5) - 2.0).abs() < 1e-15);
         assert_eq!(a.peak_constraint_values(3.5), Some([-0.5, 6.5]));
         assert_eq!(ActuatorLine { peak_torque: Some(5.0), ..line() }.corner_speed(), None);

@@ -580,11 +580,34 @@ impl<F: Firmware> Device<F> {
             self.log.cycles = out.cycles;
         }
         self.log.mode = Some(out.mode);
-        if self.steps % 25 == 0 && std::env::var("STRIDER_EMULATE_TRACE").is_ok() {
+        let every: u64 = std::env::var("STRIDER_EMULATE_TRACE").ok().and_then(|v| v.parse().ok()).unwrap_or(25).max(1);
+        if self.steps % every == 0 && std::env::var("STRIDER_EMULATE_TRACE").is_ok() {
             let c: String = self.sim.contacts().iter().map(|c| match c.mode { crate::sim::ContactMode::Free => '-', crate::sim::ContactMode::Stick => 'S', _ => '~' }).collect();
             let (planned, phase) = out.trace.unwrap_or((0, f32::NAN));
             let fz: Vec<String> = self.sim.contacts().iter().map(|c| format!("{:.2}", c.force[2])).collect();
-            eprintln!("t {t_s:.3} x {:.4} z {:.4} contacts {c} planned {planned:04b} phase {phase:.3} fz [{}] tau {:?}", self.sim.q()[0], self.sim.q()[2], fz.join(" "), out.tau.map(|t| (t * 1e3).round() / 1e3));
+            let q = self.sim.q();
+            let mut qb = [0.0f32; 7];
+            for (o, x) in qb.iter_mut().zip(q.iter()) {
+                *o = *x as f32;
+            }
+            let (bq, bv) = bryant_base_from_quaternion(&qb, &[0.0; 6]);
+            let _ = bv;
+            let vj = self.sim.v().iter().skip(6).enumerate().fold((0.0f64, 0usize), |a, (j, b)| if b.abs() > a.0 { (b.abs(), j) } else { a });
+            eprintln!(
+                "t {t_s:.3} x {:.4} y {:.4} z {:.4} roll {:.3} pitch {:.3} w [{:.3} {:.3} {:.3}] |qd|max {:.2} (joint {}) contacts {c} planned {planned:04b} phase {phase:.3} fz [{}] tau {:?}",
+                q[0],
+                q[1],
+                q[2],
+                bq[3],
+                bq[4],
+                self.sim.v()[3],
+                self.sim.v()[4],
+                self.sim.v()[5],
+                vj.0,
+                vj.1,
+                fz.join(" "),
+                out.tau.map(|t| (t * 1e3).round() / 1e3)
+            );
         }
         {
             let mut tau = self.tau.borrow_mut();
@@ -653,10 +676,10 @@ impl<F: Firmware> Rig<F> {
     }
 }
 
-/// The table's planned forward distance per cycle: the mean, over the feet,
-/// of how far each stance foot moves back relative to its hip (planar leg
-/// kinematics of flexion and knee), i.e. how far the torso moves if the
-/// stance feet do not slip.
+/// The table's planned forward distance per cycle: how far the torso moves
+/// if the stance feet do not slip — the stance feet's summed travel back
+/// relative to their hips (planar leg kinematics of flexion and knee) over
+/// their summed stance fractions of the cycle.
 pub fn planned_distance_per_cycle(table: &GaitTable) -> f64 {
     let legs = robot::legs();
     let foot_x = |leg: usize, q: &[f32]| -> f64 {
@@ -667,16 +690,23 @@ pub fn planned_distance_per_cycle(table: &GaitTable) -> f64 {
     if n < 2 {
         return 0.0;
     }
-    let mut total = 0.0;
+    // every stance foot moves back relative to the hips at the torso's
+    // speed, so the summed stance travel of all feet is the distance times
+    // the summed stance fractions (2 for a trot of duty factor 0.5)
+    let (mut travel, mut stance_intervals) = (0.0, 0usize);
     for leg in 0..4.min(table.feet.len()) {
         for i in 0..n {
             let (a, b) = (&table.samples[i], &table.samples[(i + 1) % n]);
             if a.contacts.get(leg) == Some(&true) && b.contacts.get(leg) == Some(&true) {
-                total += foot_x(leg, &a.q) - foot_x(leg, &b.q);
+                travel += foot_x(leg, &a.q) - foot_x(leg, &b.q);
+                stance_intervals += 1;
             }
         }
     }
-    total / 4.0
+    if stance_intervals == 0 {
+        return 0.0;
+    }
+    travel * n as f64 / stance_intervals as f64
 }
 
 fn drain(transport: &mut impl Transport) {
@@ -859,11 +889,14 @@ mod tests {
     }
 
     #[test]
-    fn emulate_planned_distance_of_the_trot_is_its_stride() {
-        let p = trot_table::TrotParams::default();
-        let d = planned_distance_per_cycle(&trot_table::trot_table(&p));
-        // sampled stance: each foot's travel over its stance samples (one
-        // sample interval of the stride is at the stance/swing edges)
-        assert!((d - p.stride).abs() < 0.15 * p.stride, "{d}");
+    fn emulate_planned_distance_of_the_trot_is_stride_over_duty() {
+        for duty in [0.5, 0.6, 0.75] {
+            let p = trot_table::TrotParams { duty, ..trot_table::TrotParams::default() };
+            let d = planned_distance_per_cycle(&trot_table::trot_table(&p));
+            // the torso moves `stride` during each stance of `duty` periods
+            let want = p.speed() * p.period;
+            assert!((want - p.stride / duty).abs() < 1e-12);
+            assert!((d - want).abs() < 0.02 * want, "duty {duty}: {d} vs {want}");
+        }
     }
 }

@@ -1,12 +1,14 @@
 //! The generator of `examples/quadruped-trot.json`: a trot for the built-in
 //! quadruped, constructed (not optimized) by leg inverse kinematics.
 //!
-//! Construction: diagonal pairs FL+HR and FR+HL alternate with a duty factor
-//! of one half; per leg, the foot moves in the sagittal plane of its hip,
+//! Construction: diagonal pairs FL+HR and FR+HL, half a period apart, each
+//! leg on the ground for the fraction `duty` of the period (0.5: one diagonal
+//! at a time; more: both diagonals down for `(duty − 0.5)·period` twice a
+//! cycle); per leg, the foot moves in the sagittal plane of its hip,
 //! relative to the hip: in stance straight back from `+stride/2` to
-//! `−stride/2` at the standing height (so the body moves forward by `stride`
-//! per cycle if the feet do not slip), in swing forward again along a
-//! half-sine arch `clearance` high. The flexion and knee angles come from
+//! `−stride/2` at the standing height (so the body moves forward at
+//! `stride / (duty·period)`, `stride / duty` per cycle, if the feet do not
+//! slip), in swing forward again along a sin² arch `clearance` high. The flexion and knee angles come from
 //! [`leg_below_hip`] (the leg's length hip-to-foot) plus the rotation of the
 //! hip that puts the foot at its `x`; abduction stays zero. `qd` is the exact
 //! derivative by a central difference of the same continuous curve. The
@@ -29,8 +31,12 @@ pub struct TrotParams {
     pub period: f64,
     /// Samples per period.
     pub samples: usize,
-    /// Foot travel relative to the hip per cycle (the planned distance per cycle), m.
+    /// Foot travel relative to the hip during one stance, m (the body
+    /// walks `stride / duty` per cycle).
     pub stride: f64,
+    /// Duty factor: the fraction of the period each foot is on the ground
+    /// (0.5 ≤ duty < 1; 0.5: the two diagonals alternate with no overlap).
+    pub duty: f64,
     /// Foot lift at mid-swing, m.
     pub clearance: f64,
     /// Hip height, m.
@@ -60,6 +66,15 @@ impl TrotParams {
         TrotParams { stand: true, bob, period, stride: 0.0, clearance: 0.0, ..TrotParams::default() }
     }
 
+    /// The planned forward speed of the torso, m/s.
+    pub fn speed(&self) -> f64 {
+        if self.stand {
+            0.0
+        } else {
+            self.stride / (self.duty * self.period)
+        }
+    }
+
     /// The hip height at time `t`, m, and its rate, m/s.
     fn hip_height(&self, t: f64) -> (f64, f64) {
         let w = 2.0 * std::f64::consts::PI / self.period;
@@ -73,6 +88,7 @@ impl Default for TrotParams {
             period: 0.5,
             samples: 50,
             stride: 0.02,
+            duty: 0.5,
             clearance: 0.006,
             height: STANDING_HEIGHT,
             foot_x: 0.0,
@@ -90,18 +106,21 @@ pub const PHASE_OFFSET: [f64; 4] = [0.0, 0.5, 0.5, 0.0];
 /// gait phase `s` in [0, 1) of a leg.
 pub fn foot_path(p: &TrotParams, s: f64) -> (f64, f64, bool) {
     let s = s.rem_euclid(1.0);
-    if s < 0.5 {
-        let u = s / 0.5;
+    let duty = p.duty.clamp(0.05, 0.95);
+    if s < duty {
+        let u = s / duty;
         (p.foot_x + p.stride * (0.5 - u), -p.height, true)
     } else {
-        let u = (s - 0.5) / 0.5;
+        let u = (s - duty) / (1.0 - duty);
         // forward swing: in x the cubic Hermite from −stride/2 to +stride/2
-        // whose end slopes are the stance's (−stride per half period), so the
-        // foot's velocity is continuous at lift-off and touchdown (finite
-        // joint accelerations for the feed-forward); in z a sin² arch (zero
+        // whose end slopes are the stance's (−stride per stance, in units of
+        // the swing's parameter u: −stride·(1 − duty)/duty), so the foot's
+        // velocity is continuous at lift-off and touchdown (finite joint
+        // accelerations for the feed-forward); in z a sin² arch (zero
         // vertical speed at lift-off and touchdown)
         let (h00, h10, h01, h11) = (2.0 * u * u * u - 3.0 * u * u + 1.0, u * u * u - 2.0 * u * u + u, -2.0 * u * u * u + 3.0 * u * u, u * u * u - u * u);
-        let x = p.foot_x + p.stride * (-0.5 * h00 - h10 + 0.5 * h01 - h11);
+        let m = -p.stride * (1.0 - duty) / duty;
+        let x = p.foot_x + p.stride * (-0.5 * h00 + 0.5 * h01) + m * (h10 + h11);
         (x, -p.height + p.clearance * (std::f64::consts::PI * u).sin().powi(2), false)
     }
 }
@@ -131,7 +150,7 @@ pub fn contacts(p: &TrotParams, t: f64) -> u8 {
 
 /// The feed-forward joint torques (N·m) at time `t` in the period: the
 /// inverse dynamics of the planned motion — the torso level at `height`,
-/// moving forward at `stride / period` (what the stance feet's travel
+/// moving forward at [`TrotParams::speed`] (what the stance feet's travel
 /// relative to the hips means when they do not slip), the joints on the
 /// table's `q`, `q̇`, `q̈` (central differences of [`joint_angles`]) — with
 /// the stance feet's forces from the firmware's own minimum-norm solve of
@@ -151,9 +170,9 @@ pub fn feed_forward(p: &TrotParams, t: f64) -> [f64; 12] {
     let mut q = [0.0f32; quadruped::NV];
     let mut v = [0.0f32; quadruped::NV];
     let (z, zd) = p.hip_height(t);
-    q[0] = (p.stride * t / p.period) as f32;
+    q[0] = (p.speed() * t) as f32;
     q[2] = z as f32;
-    v[0] = (p.stride / p.period) as f32;
+    v[0] = p.speed() as f32;
     v[2] = zd as f32;
     for j in 0..12 {
         r.q[j] = q0[j] as f32;
@@ -214,9 +233,9 @@ pub fn trot_table(p: &TrotParams) -> GaitTable {
 /// The note written into the example file's `generator` field (ignored by the loader).
 pub const GENERATOR_NOTE: &str = "constructed by strider_host::emulate::trot_table::trot_table(&TrotParams::default()) \
 (regenerate: STRIDER_WRITE_EXAMPLES=1 cargo test -p strider-host --lib emulate::trot_table): diagonal trot FL+HR / FR+HL, \
-duty 0.5, period 0.5 s (50 samples), stride 0.02 m per cycle, 0.006 m swing clearance (sin² arch; more exceeds the 2.84 rad/s knee speed limit at this period), \
+duty 0.5, period 0.5 s (50 samples), stride 0.02 m per stance (0.04 m per cycle), 0.006 m swing clearance (sin² arch; more exceeds the 2.84 rad/s knee speed limit at this period), \
 swing x a cubic Hermite matching the stance foot speed at lift-off and touchdown, feet placed by leg IK (robots::quadruped::leg_below_hip), \
-tau_ff the inverse dynamics of the planned motion (torso level at 0.12 m moving at stride/period) with the stance feet's minimum-norm contact forces (firmware computed_torque, gains zero)";
+tau_ff the inverse dynamics of the planned motion (torso level at 0.12 m moving at stride/(duty*period)) with the stance feet's minimum-norm contact forces (firmware computed_torque, gains zero)";
 
 /// The example file's JSON: the table plus a `generator` field.
 pub fn example_json() -> String {

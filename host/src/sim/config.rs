@@ -81,6 +81,13 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// How deep inside the ground (m) a released foot must be for its
+    /// touchdown to be re-armed there ([`super::ContactState::release`]):
+    /// ten contact tolerances.
+    pub fn release_depth(&self) -> f64 {
+        10.0 * self.contact_tolerance
+    }
+
     /// Fixed-step RK4 at `dt` with the controller sampled every step: the
     /// real-time emulation setting.
     pub fn rk4(dt: f64) -> Self {

@@ -46,6 +46,13 @@ pub struct ContactState {
     pub anchor: [f64; 3],
     /// Unit sliding direction (world, tangent to the ground) while slipping.
     pub slide_dir: [f64; 3],
+    /// While free: the height above the ground (m, ≤ 0) at which the foot
+    /// touches down. 0, unless the foot was released inside the ground (a
+    /// held foot sits below it by the integration error): then the lowest
+    /// of 0 and the highest height it has reached since, so that a foot
+    /// released at −1 µm and pushed further in still touches down instead
+    /// of passing through the ground.
+    pub floor: f64,
 }
 
 impl ContactState {
@@ -58,8 +65,21 @@ impl ContactState {
             moment: [0.0; 3],
             anchor: [0.0; 3],
             slide_dir: [0.0; 3],
+            floor: 0.0,
         }
     }
+    /// The foot leaves the ground at height `h` above it (m): free, touching
+    /// down again at `h` if it is deeper than `min_depth` (m) inside the
+    /// ground, else at the ground ([`ContactState::floor`]). A release within
+    /// `min_depth` keeps the plain touchdown function: the planar biped's
+    /// redundant flat feet in double support (dependent contact rows, which
+    /// the continuous solve does not take) would otherwise touch down and be
+    /// released again every few nanometres.
+    pub fn release(&mut self, h: f64, min_depth: f64) {
+        self.mode = ContactMode::Free;
+        self.floor = if h.is_finite() && h < -min_depth { h } else { 0.0 };
+    }
+
     /// Whether the foot is on the ground (sticking or sliding).
     pub fn in_contact(&self) -> bool {
         self.mode != ContactMode::Free

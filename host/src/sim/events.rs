@@ -5,7 +5,7 @@
 //!
 //! | mode  | g₀ | g₁ |
 //! |---|---|---|
-//! | free  | touchdown: `h + ε_h` (eq. 4; `h` the height above the ground) | — |
+//! | free  | touchdown: `h − h_floor + ε_h` (eq. 4; `h` the height above the ground, `h_floor` ≤ 0 [`ContactState::floor`]) | — |
 //! | stick | liftoff: `F_n + ε_F` | slip: `μ F_n − ‖F_t‖ + ε_F` (eq. 5) |
 //! | slip  | liftoff: `F_n + ε_F` | stick: `v_t · u + ε_v` (sliding stops) |
 //!
@@ -63,7 +63,7 @@ pub fn event_values(
                 if g.is_nan() || g == f64::INFINITY {
                     return Err(SimError::TerrainNotFinite { x: k.p[0], y: k.p[1] });
                 }
-                out.push(k.p[2] - g + cfg.contact_tolerance);
+                out.push(touchdown_value(k.p[2] - g, st.floor, cfg));
                 out.push(f64::INFINITY);
             }
             ContactMode::Stick => {
@@ -81,6 +81,12 @@ pub fn event_values(
         }
     }
     Ok(())
+}
+
+/// The touchdown event function of a free foot at height `h` above the
+/// ground (m) with the touchdown level `floor` ([`ContactState::floor`]).
+pub fn touchdown_value(h: f64, floor: f64, cfg: &SimConfig) -> f64 {
+    h - floor + cfg.contact_tolerance
 }
 
 /// What crossing event function `index` (two per foot) of a foot in `mode` means.

@@ -14,7 +14,7 @@ use super::config::SimConfig;
 use super::contact_mode::{ContactMode, ContactState, EventKind, EventRecord, Foot};
 use super::controller::{ActuatorFn, Controller};
 use super::error::{check_finite, check_len, check_time, SimError};
-use super::events::{event_kind, event_values, locate, split_force, tangential_velocity};
+use super::events::{event_kind, event_values, locate, split_force, tangential_velocity, touchdown_value};
 use super::integrator::{dopri5_step, rk4_step, Integrator, Ode, Stages};
 use super::mode_dynamics::{FootKin, Plant};
 use super::terrain::Terrain;
@@ -320,8 +320,9 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                     };
                 }
                 m.mode = ContactMode::Stick;
-            } else {
-                m.mode = ContactMode::Free;
+            } else if m.in_contact() || new.contains(&i) {
+                let h = k.p[2] - self.plant.terrain.height(k.p[0], k.p[1]);
+                m.release(h, self.plant.cfg.release_depth());
             }
         }
         self.f0 = None;
@@ -360,7 +361,8 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
             }
             if let Some((i, _)) = worst {
-                self.plant.modes[i].mode = ContactMode::Free;
+                let p = self.kin[i].p;
+                self.plant.modes[i].release(p[2] - self.plant.terrain.height(p[0], p[1]), self.plant.cfg.release_depth());
                 self.events.push(EventRecord { t: self.t, foot: i, kind: EventKind::Liftoff });
                 continue;
             }
@@ -569,6 +571,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         self.keep_step_end(f1, g1);
         self.steps += 1;
         self.update_positions();
+        self.raise_floors();
         // refresh the sliding directions
         for (i, m) in self.plant.modes.iter_mut().enumerate() {
             if m.mode == ContactMode::Slip {
@@ -581,6 +584,22 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         }
         if advanced && self.evals_at_instant > 0 && h > self.plant.cfg.event_time_tolerance * 10.0 {
             self.evals_at_instant = 0;
+        }
+    }
+
+    /// A free foot released inside the ground touches down at the highest
+    /// height it has reached since, up to the ground itself
+    /// ([`ContactState::floor`]); the kept touchdown values follow.
+    fn raise_floors(&mut self) {
+        for (i, (m, k)) in self.plant.modes.iter_mut().zip(&self.kin).enumerate() {
+            if m.mode != ContactMode::Free || m.floor >= 0.0 {
+                continue;
+            }
+            let h = k.p[2] - self.plant.terrain.height(k.p[0], k.p[1]);
+            m.floor = m.floor.max(h).min(0.0);
+            if let Some(g) = self.g0.get_mut(2 * i) {
+                *g = touchdown_value(h, m.floor, &self.plant.cfg);
+            }
         }
     }
 
@@ -602,7 +621,10 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             self.events.push(EventRecord { t: self.t, foot, kind });
             match kind {
                 EventKind::Touchdown => touch.push(foot),
-                EventKind::Liftoff => self.plant.modes[foot].mode = ContactMode::Free,
+                EventKind::Liftoff => {
+                    let p = self.kin[foot].p;
+                    self.plant.modes[foot].release(p[2] - self.plant.terrain.height(p[0], p[1]), self.plant.cfg.release_depth());
+                }
                 EventKind::Slip => {
                     let st = &self.plant.modes[foot];
                     let (_, ft, ftv) = split_force(&self.plant.feet[foot], st, &self.kin[foot], &*self.plant.terrain);
