@@ -25,6 +25,7 @@
 //! state there ([`HeldContacts::prepared_for`]).
 #![allow(clippy::needless_range_loop)]
 
+use super::base_schur::BaseSchur;
 use super::config::Baumgarte;
 use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::SimError;
@@ -91,6 +92,12 @@ pub struct HeldContacts<const NV: usize> {
     key: Vec<f64>,
     /// The modes and anchors the rows were built for.
     key_modes: Vec<(ContactMode, [f64; 3])>,
+    /// The system through the floating base ([`BaseSchur`]), used when
+    /// `use_schur` and its structure fits the prepared state (`schur_ready`);
+    /// the sparse factor and the Delassus matrix otherwise.
+    schur: BaseSchur,
+    use_schur: bool,
+    schur_ready: bool,
 }
 
 impl<const NV: usize> HeldContacts<NV> {
@@ -114,7 +121,11 @@ impl<const NV: usize> HeldContacts<NV> {
                 common.push(chain(a).iter().zip(chain(b)).take_while(|(x, y)| x == y).count());
             }
         }
+        let foot_bodies: Vec<usize> = feet.iter().map(|f| model.frames.get(f.frame).map(|fr| fr.body).unwrap_or(0)).collect();
         HeldContacts {
+            schur: BaseSchur::new(model, &foot_bodies),
+            use_schur: true,
+            schur_ready: false,
             tf,
             last,
             common,
@@ -134,6 +145,19 @@ impl<const NV: usize> HeldContacts<NV> {
             key: Vec::new(),
             key_modes: Vec::new(),
         }
+    }
+
+    /// Whether to solve through the floating base ([`BaseSchur`]) when the
+    /// structure allows (the default), or always by the sparse factor of `M`
+    /// and the Delassus matrix. Forgets the prepared state.
+    pub fn set_base_schur(&mut self, on: bool) {
+        self.use_schur = on;
+        self.invalidate();
+    }
+
+    /// Whether the prepared state is solved through the floating base.
+    pub fn solves_through_base(&self) -> bool {
+        self.schur_ready
     }
 
     /// Forget the prepared state.
@@ -177,12 +201,15 @@ impl<const NV: usize> HeldContacts<NV> {
         let k = self.foot_rows(model, data, feet, modes, baumgarte)?;
         self.k = k;
         self.nle[..nv].copy_from_slice(&data.nle[..nv]);
-        self.tf.factor(&data.m)?;
-        for i in 0..nv {
-            self.dinv[i] = 1.0 / self.tf.d(i);
+        self.schur_ready = self.use_schur && self.prepare_schur(&data.m).is_ok();
+        if !self.schur_ready {
+            self.tf.factor(&data.m)?;
+            for i in 0..nv {
+                self.dinv[i] = 1.0 / self.tf.d(i);
+            }
+            self.delassus();
+            cholesky_lower(&mut self.del, k)?;
         }
-        self.delassus();
-        cholesky_lower(&mut self.del, k)?;
         self.key.extend_from_slice(q);
         self.key.extend_from_slice(v);
         self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
@@ -279,6 +306,17 @@ impl<const NV: usize> HeldContacts<NV> {
         Ok(k)
     }
 
+    /// The system through the floating base from the rows of `J` (in `y`)
+    /// and `M`; fails when its structure does not fit.
+    fn prepare_schur(&mut self, m: &[[f64; NV]; NV]) -> Result<(), super::base_schur::Unsupported> {
+        self.schur.clear_rows();
+        for (bl, y) in self.blocks[..self.nblk].iter().zip(self.y.iter()) {
+            let chain = if bl.len == 0 { &[][..] } else { self.tf.chain(bl.last) };
+            self.schur.add_rows(bl.foot, bl.row, bl.rows, chain, &y[..bl.len])?;
+        }
+        self.schur.prepare(m)
+    }
+
     /// `Y = J L⁻¹` (in place of `J`), `Z = Y D⁻¹` and the lower triangle of
     /// the Delassus matrix `Z Yᵀ` (into `del`), block by block over the dofs
     /// that move both feet (a prefix of both chains). Not inlined, as
@@ -330,6 +368,11 @@ impl<const NV: usize> HeldContacts<NV> {
         let mut u = [0.0; NV];
         for ((x, t), n) in u.iter_mut().zip(tau).zip(&self.nle[..nv]) {
             *x = t - n;
+        }
+        if self.schur_ready {
+            self.lambda = [0.0; NC];
+            self.schur.solve(&u[..nv], &self.base_rhs[..k], &mut self.lambda, ddq);
+            return;
         }
         self.tf.solve_lt(&mut u[..nv]);
         let blocks = &self.blocks[..self.nblk];

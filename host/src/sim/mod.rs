@@ -12,6 +12,7 @@
 //! [`controller`], [`config`], [`simulator`] (the event-driven loop),
 //! [`trajectory`], [`floquet`], [`error`].
 
+mod base_schur;
 pub mod config;
 pub mod contact_mode;
 pub mod controller;
