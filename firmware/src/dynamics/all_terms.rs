@@ -152,6 +152,36 @@ pub fn dynamics_terms<T: Real, const NB: usize, const NV: usize>(
     q: &[T],
     v: &[T],
 ) -> Result<(), ModelError> {
+    all_terms(model, data, q, v, true)
+}
+
+/// [`dynamics_terms`] without the rows and columns of `M` of the root
+/// bodies' dofs, for solvers that eliminate the branches onto a floating
+/// base in spatial form: they need the composite inertia of the whole tree
+/// (`data.ycrb` of the root, world frame) and the composite momenta
+/// `data.f_crb` of the other dofs instead. Those rows and columns of
+/// `data.m` and the root's `data.f_crb` are left unchanged (the other entries
+/// of `M`, `data.nle` and the world-frame motion are those of
+/// [`dynamics_terms`]); the CRBA's products for the root, which has the most
+/// dofs below it, are skipped.
+pub fn dynamics_terms_without_root_rows<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+    q: &[T],
+    v: &[T],
+) -> Result<(), ModelError> {
+    all_terms(model, data, q, v, false)
+}
+
+/// [`dynamics_terms`], with or without the root rows of `M`.
+#[inline(always)]
+fn all_terms<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+    q: &[T],
+    v: &[T],
+    root_rows: bool,
+) -> Result<(), ModelError> {
     model.check_qv(q, v)?;
     world_placements(model, data, q, v);
     let a0 = gravity_motion(model);
@@ -176,7 +206,7 @@ pub fn dynamics_terms<T: Real, const NB: usize, const NV: usize>(
         data.ycrb[i] = oi;
         of[i] = oi.mul_motion(&oa) + ov.cross_force(&oi.mul_motion(&ov));
     }
-    mass_matrix_from_composites(model, data);
+    mass_matrix_from_composites(model, data, root_rows);
     for (i, b) in model.bodies.iter().enumerate().rev() {
         for r in b.idx_v..b.idx_v + b.nv() {
             data.nle[r] = data.o_s[r].dot(&of[i]);
@@ -312,6 +342,41 @@ mod tests {
                 for c in 0..3 {
                     assert!((d2.o_m_i[i].rot.m[r][c] - d.o_m_i[i].rot.m[r][c]).abs() < 1e-14);
                 }
+            }
+        }
+    }
+
+    /// Without the root rows: the same `M` outside the root's rows and
+    /// columns, the same `nle`, and the root's composite inertia is the
+    /// whole tree's (`M_bb = S_bᵀ Iᶜ S_b`, `M_bc = S_bᵀ f_crb[c]`).
+    #[test]
+    fn without_root_rows_matches_the_full_terms() {
+        let m = model();
+        let (nq, nv) = (m.nq(), m.nv());
+        let mut q: [f64; 16] = core::array::from_fn(|i| 0.3 * (0.7 * i as f64 + 0.2).cos());
+        let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
+        for x in &mut q[3..7] {
+            *x /= n;
+        }
+        let v: [f64; 16] = core::array::from_fn(|i| 0.6 * (1.1 * i as f64).sin());
+        let mut d: Data<f64, 8, 16> = Data::new();
+        assert!(dynamics_terms(&m, &mut d, &q[..nq], &v[..nv]).is_ok());
+        let mut d2: Data<f64, 8, 16> = Data::new();
+        assert!(dynamics_terms_without_root_rows(&m, &mut d2, &q[..nq], &v[..nv]).is_ok());
+        let nb = m.bodies[0].nv();
+        for r in 0..nv {
+            assert_eq!(d2.nle[r], d.nle[r]);
+            for c in 0..nv {
+                if r >= nb && c >= nb {
+                    assert_eq!(d2.m[r][c], d.m[r][c]);
+                }
+            }
+        }
+        for r in 0..nb {
+            for c in 0..nv {
+                let f = if c < nb { d2.ycrb[0].mul_motion(&d2.o_s[c]) } else { d2.f_crb[c] };
+                let x = d2.o_s[r].dot(&f);
+                assert!((x - d.m[r][c]).abs() < 1e-13, "M[{r}][{c}] {x} vs {}", d.m[r][c]);
             }
         }
     }

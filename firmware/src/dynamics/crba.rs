@@ -27,17 +27,19 @@ pub fn crba<T: Real, const NB: usize, const NV: usize>(
     for (i, b) in model.bodies.iter().enumerate() {
         data.ycrb[i] = b.inertia.transform_to_parent(&data.o_m_i[i]);
     }
-    mass_matrix_from_composites(model, data);
+    mass_matrix_from_composites(model, data, true);
     Ok(())
 }
 
 /// The backward pass of the CRBA: from the world-frame inertia of every body
 /// in `data.ycrb` and the world subspace columns `data.o_s`, accumulate the
 /// composite inertias (leaves to root, in place) and fill `data.m` (full,
-/// symmetric) and `data.f_crb`.
+/// symmetric) and `data.f_crb`. Without `root_rows`, the rows and columns
+/// of `M` of the root bodies' dofs (and their `data.f_crb`) are not written.
 pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: usize>(
     model: &Model<T, NB, NV>,
     data: &mut Data<T, NB, NV>,
+    root_rows: bool,
 ) {
     let nvt = model.nv();
     // the entries outside the subtrees are zero; the others are written
@@ -47,6 +49,9 @@ pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: us
     }
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv, nvs) = (b.idx_v, b.nv(), b.nv_subtree);
+        if !root_rows && b.parent == NO_PARENT {
+            continue;
+        }
         for c in iv..iv + nv {
             data.f_crb[c] = data.ycrb[i].mul_motion(&data.o_s[c]);
         }

@@ -23,7 +23,7 @@ pub mod minv;
 pub mod rnea;
 
 pub use aba::{aba, aba_with_external_forces};
-pub use all_terms::{dynamics_terms, gravity_acceleration};
+pub use all_terms::{dynamics_terms, dynamics_terms_without_root_rows, gravity_acceleration};
 pub use centroidal::{centroidal_momentum, centroidal_momentum_rate};
 pub use com::{center_of_mass, com_jacobian};
 pub use contact::{constrained_dynamics, Contact, ContactData, ContactKind};

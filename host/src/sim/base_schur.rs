@@ -21,17 +21,32 @@
 //!
 //! `(M_bb − Σ M_bi P_i + Σ F_iᵀ F_i) a_b = f_b − Σ M_bi u_i + Σ F_iᵀ g_i`.
 //!
+//! The base rows are taken in spatial form (the congruence of the system by
+//! `diag(S_b⁻¹, 1)`, with `S_b` the root's six world-frame subspace columns
+//! and `ψ = S_b a_b` the base's spatial acceleration): `M_bb` becomes the
+//! composite inertia of the whole tree `Iᶜ`, the row of `M_ib` of a dof `c`
+//! its composite momentum `Iᶜ_c S_c` (`data.f_crb`), the base columns of a
+//! contact row `J_ib` its spatial row `r` (`J_ib a_b = r · ψ`), and `f_b`
+//! becomes `S_b⁻ᵀ f_b`: the CRBA's products for the root's rows
+//! ([`dynamics_terms_without_root_rows`]) are not needed, and `a_b = S_b⁻¹ ψ`
+//! at the end.
+//!
 //! For a quadruped on four point feet this is four 3×3 factors of `M_ii`,
 //! four 3×3 factors of `S_i` and one 6×6 factor, about 2 000 flops to prepare
 //! and 600 to solve, instead of the sparse factor of the whole `M`, the
 //! 12×12 Delassus matrix and its factor. It needs every foot in contact to
 //! sit on a branch (not on the root body) with `S_i` positive definite (the
 //! foot's rows independent on its branch's dofs: e.g. a point foot on a
-//! 3-dof leg away from its singular postures, not a flat foot on one);
+//! 3-dof leg away from its singular postures, not a flat foot on one), and a
+//! 6-dof root (a free-flyer) with `S_b` invertible;
 //! [`super::held::HeldContacts`] uses the general sparse path otherwise.
 #![allow(clippy::needless_range_loop)]
 
 use strider_firmware::model::{Model, NO_PARENT};
+use strider_firmware::spatial::{Force, Inertia, Motion};
+
+#[cfg(doc)]
+use strider_firmware::dynamics::dynamics_terms_without_root_rows;
 
 /// The most base dofs (a free-flyer).
 const BB: usize = 6;
@@ -56,20 +71,20 @@ struct Branch {
     /// Its contact rows in the prepared state and their global row indices.
     r: usize,
     rows: [usize; BR],
-    /// `J_ib` (rows × base dofs) and `J_i` (rows × branch dofs).
+    /// The spatial rows `r` of the contact rows (`J_ib a_b = r · ψ`).
     jb: [[f64; BB]; BR],
-    jl: [[f64; BN]; BR],
-    /// Cholesky factor of `M_ii` (lower).
+    /// `J_iᵀ` (branch dofs × rows), then `V = L⁻¹ J_iᵀ`.
+    v: [[f64; BR]; BN],
+    /// Cholesky factor `L` of `M_ii` (lower) and its reciprocal diagonal.
     lm: [[f64; BN]; BN],
-    /// `M_ib` (branch dofs × base dofs).
-    mib: [[f64; BB]; BN],
-    /// `P_i = M_ii⁻¹ M_ib`.
-    p: [[f64; BB]; BN],
-    /// `W_i = M_ii⁻¹ J_iᵀ` (branch dofs × rows).
-    w: [[f64; BR]; BN],
-    /// Cholesky factor of `S_i = J_i W_i` (lower).
+    lm_inv: [f64; BN],
+    /// `M_ib` in spatial form (the composite momenta of the branch's dofs),
+    /// then `Q = L⁻¹ M_ib`.
+    q: [[f64; BB]; BN],
+    /// Cholesky factor of `S_i = Vᵀ V` (lower) and its reciprocal diagonal.
     ls: [[f64; BR]; BR],
-    /// `F_i = L_S⁻¹ (J_ib − J_i P_i)` (rows × base dofs).
+    ls_inv: [f64; BR],
+    /// `F_i = L_S⁻¹ (J_ib − Vᵀ Q)` (rows × base dofs).
     f: [[f64; BB]; BR],
 }
 
@@ -81,12 +96,12 @@ impl Branch {
             r: 0,
             rows: [0; BR],
             jb: [[0.0; BB]; BR],
-            jl: [[0.0; BN]; BR],
+            v: [[0.0; BR]; BN],
             lm: [[0.0; BN]; BN],
-            mib: [[0.0; BB]; BN],
-            p: [[0.0; BB]; BN],
-            w: [[0.0; BR]; BN],
+            lm_inv: [0.0; BN],
+            q: [[0.0; BB]; BN],
             ls: [[0.0; BR]; BR],
+            ls_inv: [0.0; BR],
             f: [[0.0; BB]; BR],
         }
     }
@@ -102,8 +117,12 @@ pub struct BaseSchur {
     /// The branch of each foot (`None`: on the root, or a body without a
     /// branch).
     foot_branch: Vec<Option<usize>>,
-    /// Cholesky factor of the reduced base matrix (lower).
+    /// Cholesky factor of the reduced base matrix (lower) and its
+    /// reciprocal diagonal.
     a: [[f64; BB]; BB],
+    a_inv: [f64; BB],
+    /// The root's subspace columns `S_b`.
+    sb: BaseColumns,
 }
 
 /// The length of a kernel's loop: the constant `N`, or the run-time `n` for
@@ -119,10 +138,10 @@ const fn len<const N: usize, const C: usize>(n: usize) -> usize {
 }
 
 /// Lower Cholesky factor of the leading `n×n` block of `a` in place (lower
-/// triangle read). Fails on a pivot below `64 ε` times the largest diagonal
-/// entry (or not finite).
+/// triangle read), with the reciprocals of its diagonal into `inv`. Fails on
+/// a pivot below `64 ε` times the largest diagonal entry (or not finite).
 #[inline(always)]
-fn cholesky<const N: usize, const C: usize>(a: &mut [[f64; C]; C], n: usize) -> Result<(), Unsupported> {
+fn cholesky<const N: usize, const C: usize>(a: &mut [[f64; C]; C], inv: &mut [f64; C], n: usize) -> Result<(), Unsupported> {
     let n = len::<N, C>(n);
     let mut scale = 0.0f64;
     for j in 0..n {
@@ -139,52 +158,83 @@ fn cholesky<const N: usize, const C: usize>(a: &mut [[f64; C]; C], n: usize) -> 
         }
         let l = d.sqrt();
         a[j][j] = l;
-        let inv = 1.0 / l;
+        let r = 1.0 / l;
+        inv[j] = r;
         for i in j + 1..n {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= a[i][k] * a[j][k];
             }
-            a[i][j] = s * inv;
+            a[i][j] = s * r;
         }
     }
     Ok(())
 }
 
-/// `x ← L⁻¹ x` for the lower factor `l` (leading `n×n`).
+/// `X ← L⁻¹ X` for the lower factor `l` (leading `n×n`, reciprocal diagonal
+/// `inv`) and the `n` rows of `x`, of which the first `w` columns are used
+/// (`WC`: `w` as a constant, 0 for the run-time `w`; one vector operation
+/// per row).
 #[inline(always)]
-fn forward<const N: usize, const C: usize>(l: &[[f64; C]; C], x: &mut [f64; C], n: usize) {
+fn forward_rows<const N: usize, const C: usize, const WC: usize, const W: usize>(
+    l: &[[f64; C]; C],
+    inv: &[f64; C],
+    x: &mut [[f64; W]; C],
+    n: usize,
+    w: usize,
+) {
+    let (n, w) = (len::<N, C>(n), len::<WC, W>(w));
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            let f = l[i][k];
+            for c in 0..w {
+                s[c] -= f * x[k][c];
+            }
+        }
+        for c in 0..w {
+            x[i][c] = s[c] * inv[i];
+        }
+    }
+}
+
+/// `x ← L⁻¹ x` for one vector.
+#[inline(always)]
+fn forward<const N: usize, const C: usize>(l: &[[f64; C]; C], inv: &[f64; C], x: &mut [f64; C], n: usize) {
     let n = len::<N, C>(n);
     for i in 0..n {
         let mut s = x[i];
         for k in 0..i {
             s -= l[i][k] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
 }
 
-/// `x ← L⁻ᵀ x` for the lower factor `l` (leading `n×n`).
+/// `x ← L⁻ᵀ x` for one vector.
 #[inline(always)]
-fn backward<const N: usize, const C: usize>(l: &[[f64; C]; C], x: &mut [f64; C], n: usize) {
+fn backward<const N: usize, const C: usize>(l: &[[f64; C]; C], inv: &[f64; C], x: &mut [f64; C], n: usize) {
     let n = len::<N, C>(n);
     for i in (0..n).rev() {
         let mut s = x[i];
         for k in i + 1..n {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
 }
 
-/// Factor one branch: `M_ii`, `P_i`, `W_i`, `S_i`, `F_i`, and add its part
-/// `−M_bi P_i + F_iᵀ F_i` to the lower triangle of the reduced base matrix
-/// `a`. `B`, `N`, `R`: the base dofs, branch dofs and rows, constants for the
-/// common shapes (0: the run-time `nb`, `br.n`, `br.r`).
+/// Factor one branch and add its part `−M_bi M_ii⁻¹ M_ib + F_iᵀ F_i` to the
+/// reduced base matrix `a` (full). With `M_ii = L Lᵀ`: `Q = L⁻¹ M_ib`
+/// (so `M_bi P_i = Qᵀ Q`), `V = L⁻¹ J_iᵀ` (so `S_i = Vᵀ V` and
+/// `E_i = J_ib − Vᵀ Q`), `F_i = L_S⁻¹ E_i`. `B`, `N`, `R`: the base dofs,
+/// branch dofs and rows, constants for the common shapes (0: the run-time
+/// `nb`, `br.n`, `br.r`).
 #[inline(always)]
 fn prepare_branch<const B: usize, const N: usize, const R: usize, const NV: usize>(
     br: &mut Branch,
     m: &[[f64; NV]; NV],
+    f_crb: &[Force<f64>; NV],
     nb: usize,
     a: &mut [[f64; BB]; BB],
 ) -> Result<(), Unsupported> {
@@ -195,153 +245,239 @@ fn prepare_branch<const B: usize, const N: usize, const R: usize, const NV: usiz
         for j in 0..=i {
             br.lm[i][j] = mi[(s0 + j).min(NV - 1)];
         }
-        for c in 0..nb {
-            br.mib[i][c] = mi[c];
-        }
+        br.q[i] = force6(&f_crb[(s0 + i).min(NV - 1)]);
     }
-    cholesky::<N, BN>(&mut br.lm, n)?;
-    // P = M_ii⁻¹ M_ib, W = M_ii⁻¹ J_iᵀ, column by column
-    for c in 0..nb {
-        let mut x = [0.0; BN];
-        for i in 0..n {
-            x[i] = br.mib[i][c];
-        }
-        forward::<N, BN>(&br.lm, &mut x, n);
-        backward::<N, BN>(&br.lm, &mut x, n);
-        for i in 0..n {
-            br.p[i][c] = x[i];
-        }
-    }
-    for k in 0..r {
-        let mut x = [0.0; BN];
-        x[..n].copy_from_slice(&br.jl[k][..n]);
-        forward::<N, BN>(&br.lm, &mut x, n);
-        backward::<N, BN>(&br.lm, &mut x, n);
-        for i in 0..n {
-            br.w[i][k] = x[i];
-        }
-    }
-    // S = J_i W (lower triangle), E = J_ib − J_i P
+    cholesky::<N, BN>(&mut br.lm, &mut br.lm_inv, n)?;
+    forward_rows::<N, BN, B, BB>(&br.lm, &br.lm_inv, &mut br.q, n, nb);
+    forward_rows::<N, BN, R, BR>(&br.lm, &br.lm_inv, &mut br.v, n, r);
+    // S = Vᵀ V (lower triangle), E = J_ib − Vᵀ Q (into f)
     for k in 0..r {
         for l in 0..=k {
             let mut s = 0.0;
             for i in 0..n {
-                s += br.jl[k][i] * br.w[i][l];
+                s += br.v[i][k] * br.v[i][l];
             }
             br.ls[k][l] = s;
         }
-        for c in 0..nb {
-            let mut s = br.jb[k][c];
-            for i in 0..n {
-                s -= br.jl[k][i] * br.p[i][c];
+        let mut e = br.jb[k];
+        for i in 0..n {
+            let w = br.v[i][k];
+            for c in 0..BB {
+                e[c] -= w * br.q[i][c];
             }
-            br.f[k][c] = s;
         }
+        br.f[k] = e;
     }
-    cholesky::<R, BR>(&mut br.ls, r)?;
-    // F = L_S⁻¹ E, column by column
-    for c in 0..nb {
-        let mut x = [0.0; BR];
-        for k in 0..r {
-            x[k] = br.f[k][c];
-        }
-        forward::<R, BR>(&br.ls, &mut x, r);
-        for k in 0..r {
-            br.f[k][c] = x[k];
-        }
-    }
-    // a −= M_bi P, a += Fᵀ F (lower triangle)
+    cholesky::<R, BR>(&mut br.ls, &mut br.ls_inv, r)?;
+    forward_rows::<R, BR, B, BB>(&br.ls, &br.ls_inv, &mut br.f, r, nb);
+    // a −= Qᵀ Q, a += Fᵀ F
     for x in 0..nb {
-        for y in 0..=x {
-            let mut s = 0.0;
-            for i in 0..n {
-                s -= br.mib[i][x] * br.p[i][y];
+        let mut row = a[x];
+        for i in 0..n {
+            let w = br.q[i][x];
+            for y in 0..BB {
+                row[y] -= w * br.q[i][y];
             }
-            for k in 0..r {
-                s += br.f[k][x] * br.f[k][y];
-            }
-            a[x][y] += s;
         }
+        for k in 0..r {
+            let w = br.f[k][x];
+            for y in 0..BB {
+                row[y] += w * br.f[k][y];
+            }
+        }
+        a[x] = row;
     }
     Ok(())
 }
 
-/// The first half of a branch's solve: `u_i = M_ii⁻¹ f_i` (into `u`),
-/// `g_i = L_S⁻¹ (β_i − J_i u_i)` (into `g`), and `− M_bi u_i + F_iᵀ g_i`
-/// added to the base right-hand side `rb`.
+/// The first half of a branch's solve: `y = L⁻¹ f_i` (into `y`),
+/// `g_i = L_S⁻¹ (β_i − Vᵀ y)` (into `g`, as `J_i u_i = Vᵀ y`), and
+/// `−Qᵀ y + F_iᵀ g_i` (`−M_bi u_i + F_iᵀ g_i`) added to the base
+/// right-hand side `rb`.
 #[inline(always)]
 fn solve_branch_down<const B: usize, const N: usize, const R: usize>(
     br: &Branch,
-    nb: usize,
     f: &[f64],
     beta: &[f64],
-    u: &mut [f64; BN],
+    y: &mut [f64; BN],
     g: &mut [f64; BR],
     rb: &mut [f64; BB],
 ) {
-    let (nb, n, r) = (len::<B, BB>(nb), len::<N, BN>(br.n), len::<R, BR>(br.r));
+    let (n, r) = (len::<N, BN>(br.n), len::<R, BR>(br.r));
     for i in 0..n {
-        u[i] = f.get(br.start + i).copied().unwrap_or(0.0);
+        y[i] = f.get(br.start + i).copied().unwrap_or(0.0);
     }
-    forward::<N, BN>(&br.lm, u, n);
-    backward::<N, BN>(&br.lm, u, n);
+    forward::<N, BN>(&br.lm, &br.lm_inv, y, n);
     for k in 0..r {
         let mut s = beta.get(br.rows[k]).copied().unwrap_or(0.0);
         for i in 0..n {
-            s -= br.jl[k][i] * u[i];
+            s -= br.v[i][k] * y[i];
         }
         g[k] = s;
     }
-    forward::<R, BR>(&br.ls, g, r);
-    for c in 0..nb {
-        let mut s = 0.0;
-        for i in 0..n {
-            s -= br.mib[i][c] * u[i];
+    forward::<R, BR>(&br.ls, &br.ls_inv, g, r);
+    for i in 0..n {
+        let w = y[i];
+        for c in 0..BB {
+            rb[c] -= w * br.q[i][c];
         }
-        for k in 0..r {
-            s += br.f[k][c] * g[k];
+    }
+    for k in 0..r {
+        let w = g[k];
+        for c in 0..BB {
+            rb[c] += w * br.f[k][c];
         }
-        rb[c] += s;
     }
 }
 
 /// The second half: `λ_i = L_S⁻ᵀ (g_i − F_i a_b)` (into `lambda` at the
-/// branch's rows) and `a_i = u_i − P_i a_b + W_i λ_i` (into `ddq`).
+/// branch's rows) and `a_i = L⁻ᵀ (y − Q a_b + V λ_i)` (`u_i − P_i a_b +
+/// W_i λ_i`, into `ddq`).
 #[inline(always)]
 fn solve_branch_up<const B: usize, const N: usize, const R: usize>(
     br: &Branch,
-    nb: usize,
     ab: &[f64; BB],
-    u: &[f64; BN],
+    y: &mut [f64; BN],
     g: &mut [f64; BR],
     lambda: &mut [f64],
     ddq: &mut [f64],
 ) {
-    let (nb, n, r) = (len::<B, BB>(nb), len::<N, BN>(br.n), len::<R, BR>(br.r));
+    let (n, r) = (len::<N, BN>(br.n), len::<R, BR>(br.r));
     for k in 0..r {
         let mut s = g[k];
-        for c in 0..nb {
+        for c in 0..BB {
             s -= br.f[k][c] * ab[c];
         }
         g[k] = s;
     }
-    backward::<R, BR>(&br.ls, g, r);
+    backward::<R, BR>(&br.ls, &br.ls_inv, g, r);
     for k in 0..r {
         if let Some(l) = lambda.get_mut(br.rows[k]) {
             *l = g[k];
         }
     }
     for i in 0..n {
-        let mut s = u[i];
-        for c in 0..nb {
-            s -= br.p[i][c] * ab[c];
+        let mut s = y[i];
+        for c in 0..BB {
+            s -= br.q[i][c] * ab[c];
         }
         for k in 0..r {
-            s += br.w[i][k] * g[k];
+            s += br.v[i][k] * g[k];
         }
+        y[i] = s;
+    }
+    backward::<N, BN>(&br.lm, &br.lm_inv, y, n);
+    for i in 0..n {
         if let Some(x) = ddq.get_mut(br.start + i) {
-            *x = s;
+            *x = y[i];
         }
+    }
+}
+
+/// A force as `[lin; ang]`.
+#[inline(always)]
+fn force6(f: &Force<f64>) -> [f64; 6] {
+    [f.lin.x, f.lin.y, f.lin.z, f.ang.x, f.ang.y, f.ang.z]
+}
+
+/// The 6×6 matrix (motion `[lin; ang]` to force `[lin; ang]`, at the frame
+/// origin) of a rigid-body inertia: `[m 1, −m [c]×; m [c]×, I_c − m [c]×²]`.
+fn inertia6(i: &Inertia<f64>) -> [[f64; BB]; BB] {
+    let (m, c) = (i.mass, i.com);
+    let (x, y, z) = (m * c.x, m * c.y, m * c.z);
+    let ic = &i.inertia_com.m;
+    // I_c − m [c]×² = I_c + m (|c|² 1 − c cᵀ)
+    let (xx, yy, zz) = (x * c.x, y * c.y, z * c.z);
+    let (xy, xz, yz) = (x * c.y, x * c.z, y * c.z);
+    [
+        [m, 0.0, 0.0, 0.0, z, -y],
+        [0.0, m, 0.0, -z, 0.0, x],
+        [0.0, 0.0, m, y, -x, 0.0],
+        [0.0, -z, y, ic[0][0] + yy + zz, ic[0][1] - xy, ic[0][2] - xz],
+        [z, 0.0, -x, ic[1][0] - xy, ic[1][1] + xx + zz, ic[1][2] - yz],
+        [-y, x, 0.0, ic[2][0] - xz, ic[2][1] - yz, ic[2][2] + xx + yy],
+    ]
+}
+
+/// The root's world subspace columns `S_b = [A B; 0 C]` (3×3 blocks: the
+/// first three columns pure translations, as a free-flyer's and a Bryant
+/// base's are), kept as `A⁻¹`, `B`, `C⁻¹` for the solves with `S_b` and
+/// `S_bᵀ`.
+#[derive(Clone, Copy, Debug, Default)]
+struct BaseColumns {
+    a_inv: [[f64; 3]; 3],
+    b: [[f64; 3]; 3],
+    c_inv: [[f64; 3]; 3],
+}
+
+/// The inverse of a 3×3 matrix by cofactors; fails when the determinant is
+/// below `1e-10` times the cube of the largest entry.
+fn inverse3(m: &[[f64; 3]; 3]) -> Result<[[f64; 3]; 3], Unsupported> {
+    let c = |i: usize, j: usize| {
+        let (i1, i2, j1, j2) = ((i + 1) % 3, (i + 2) % 3, (j + 1) % 3, (j + 2) % 3);
+        m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
+    };
+    let cof = [[c(0, 0), c(0, 1), c(0, 2)], [c(1, 0), c(1, 1), c(1, 2)], [c(2, 0), c(2, 1), c(2, 2)]];
+    let det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
+    let scale = m.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs()));
+    if !(det.abs() > 1e-10 * scale * scale * scale) || !det.is_finite() {
+        return Err(Unsupported);
+    }
+    let r = 1.0 / det;
+    // the inverse is the transposed cofactor matrix over the determinant
+    Ok([
+        [cof[0][0] * r, cof[1][0] * r, cof[2][0] * r],
+        [cof[0][1] * r, cof[1][1] * r, cof[2][1] * r],
+        [cof[0][2] * r, cof[1][2] * r, cof[2][2] * r],
+    ])
+}
+
+/// `m v` and `mᵀ v` for 3×3 `m`.
+#[inline(always)]
+fn mul3(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+}
+#[inline(always)]
+fn tr_mul3(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
+}
+
+impl BaseColumns {
+    /// From the six columns; fails unless the first three are pure
+    /// translations and both diagonal blocks are invertible.
+    fn new(s: &[Motion<f64>]) -> Result<Self, Unsupported> {
+        if s.len() != BB || s[..3].iter().any(|c| c.ang.x != 0.0 || c.ang.y != 0.0 || c.ang.z != 0.0) {
+            return Err(Unsupported);
+        }
+        let (mut a, mut b, mut c) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
+        for j in 0..3 {
+            let (l, w) = (s[j].lin.to_array(), s[j + 3]);
+            let (bl, cw) = (w.lin.to_array(), w.ang.to_array());
+            for i in 0..3 {
+                a[i][j] = l[i];
+                b[i][j] = bl[i];
+                c[i][j] = cw[i];
+            }
+        }
+        Ok(BaseColumns { a_inv: inverse3(&a)?, b, c_inv: inverse3(&c)? })
+    }
+
+    /// `S_b⁻ᵀ f`: `y_l = A⁻ᵀ f_l`, `y_a = C⁻ᵀ (f_a − Bᵀ y_l)`.
+    #[inline(always)]
+    fn solve_tr(&self, f: [f64; 6]) -> [f64; 6] {
+        let yl = tr_mul3(&self.a_inv, [f[0], f[1], f[2]]);
+        let bt = tr_mul3(&self.b, yl);
+        let ya = tr_mul3(&self.c_inv, [f[3] - bt[0], f[4] - bt[1], f[5] - bt[2]]);
+        [yl[0], yl[1], yl[2], ya[0], ya[1], ya[2]]
+    }
+
+    /// `S_b⁻¹ ψ`: `x_a = C⁻¹ ψ_a`, `x_l = A⁻¹ (ψ_l − B x_a)`.
+    #[inline(always)]
+    fn solve(&self, p: [f64; 6]) -> [f64; 6] {
+        let xa = mul3(&self.c_inv, [p[3], p[4], p[5]]);
+        let bx = mul3(&self.b, xa);
+        let xl = mul3(&self.a_inv, [p[0] - bx[0], p[1] - bx[1], p[2] - bx[2]]);
+        [xl[0], xl[1], xl[2], xa[0], xa[1], xa[2]]
     }
 }
 
@@ -363,10 +499,10 @@ impl BaseSchur {
     /// more than 6 dofs, a branch with more than 6) make every
     /// [`BaseSchur::prepare`] fail.
     pub fn new<const NB: usize, const NV: usize>(model: &Model<f64, NB, NV>, foot_bodies: &[usize]) -> Self {
-        let none = |nf: usize| BaseSchur { nb: None, branches: Vec::new(), foot_branch: vec![None; nf], a: [[0.0; BB]; BB] };
+        let none = |nf: usize| BaseSchur { nb: None, branches: Vec::new(), foot_branch: vec![None; nf], a: [[0.0; BB]; BB], a_inv: [0.0; BB], sb: BaseColumns::default() };
         let roots = model.bodies.iter().filter(|b| b.parent == NO_PARENT).count();
         let Some(root) = model.bodies.first() else { return none(foot_bodies.len()) };
-        if roots != 1 || root.parent != NO_PARENT || root.idx_v != 0 || root.nv() > BB {
+        if roots != 1 || root.parent != NO_PARENT || root.idx_v != 0 || root.nv() != BB {
             return none(foot_bodies.len());
         }
         let nb = root.nv();
@@ -390,7 +526,15 @@ impl BaseSchur {
             return none(foot_bodies.len());
         }
         let foot_branch = foot_bodies.iter().map(|&b| branch_of_body.get(b).copied().flatten()).collect();
-        BaseSchur { nb: Some(nb), branches, foot_branch, a: [[0.0; BB]; BB] }
+        BaseSchur { nb: Some(nb), branches, foot_branch, a: [[0.0; BB]; BB], a_inv: [0.0; BB], sb: BaseColumns::default() }
+    }
+
+    /// Whether the structure fits the feet in contact in `modes` (before the
+    /// numbers: [`BaseSchur::prepare`] can still fail).
+    pub fn fits(&self, feet: &[super::contact_mode::Foot], modes: &[super::contact_mode::ContactState]) -> bool {
+        self.nb.is_some()
+            && feet.len() == self.foot_branch.len()
+            && modes.iter().zip(&self.foot_branch).all(|(m, b)| !m.in_contact() || b.is_some())
     }
 
     /// Forget the rows of the last state.
@@ -401,59 +545,66 @@ impl BaseSchur {
     }
 
     /// Add the `rows` rows of foot `foot` (global rows from `row`), given
-    /// along its chain of dofs `chain` (`jr[p][d]`: row `d` at the dof
-    /// `chain[p]`).
+    /// by their spatial rows `spatial` (`[lin; ang]`, force-like: a row of
+    /// `J` at a dof with the world subspace column `s` is `r · s`) and along
+    /// the foot's chain of dofs `chain` (`jr[p][d]`: row `d` at the dof
+    /// `chain[p]`; only the entries past the base's dofs are read).
     pub fn add_rows(
         &mut self,
         foot: usize,
         row: usize,
-        rows: usize,
+        spatial: &[[f64; BB]],
         chain: &[usize],
         jr: &[[f64; BR]],
     ) -> Result<(), Unsupported> {
         let nb = self.nb.ok_or(Unsupported)?;
         let bi = self.foot_branch.get(foot).copied().flatten().ok_or(Unsupported)?;
         let br = self.branches.get_mut(bi).ok_or(Unsupported)?;
-        if br.r + rows > BR {
+        let rows = spatial.len();
+        if br.r + rows > BR || chain.len() < nb || jr.len() < chain.len() {
             return Err(Unsupported);
         }
-        for d in 0..rows {
+        for (d, r) in spatial.iter().enumerate() {
             let k = br.r + d;
             br.rows[k] = row + d;
-            br.jb[k] = [0.0; BB];
-            br.jl[k] = [0.0; BN];
-            for (&dof, jp) in chain.iter().zip(jr) {
-                if dof < nb {
-                    br.jb[k][dof] = jp[d];
-                } else {
-                    let i = dof.checked_sub(br.start).filter(|&i| i < br.n).ok_or(Unsupported)?;
-                    br.jl[k][i] = jp[d];
-                }
+            br.jb[k] = *r;
+            for vi in br.v.iter_mut() {
+                vi[k] = 0.0;
+            }
+        }
+        for (&dof, jp) in chain[nb..].iter().zip(&jr[nb..]) {
+            let i = dof.checked_sub(br.start).filter(|&i| i < br.n).ok_or(Unsupported)?;
+            let vi = &mut br.v[i];
+            for d in 0..rows {
+                vi[br.r + d] = jp[d];
             }
         }
         br.r += rows;
         Ok(())
     }
 
-    /// Factor every branch and the reduced base matrix from the (full,
-    /// symmetric) mass matrix `m`, with the rows added since
-    /// [`BaseSchur::clear_rows`].
-    pub fn prepare<const NV: usize>(&mut self, m: &[[f64; NV]; NV]) -> Result<(), Unsupported> {
+    /// Factor every branch and the reduced base matrix, with the rows added
+    /// since [`BaseSchur::clear_rows`], from the terms of
+    /// [`dynamics_terms_without_root_rows`]: the branches' blocks of `m`, the
+    /// composite momenta `f_crb` of their dofs, the composite inertia of the
+    /// whole tree `ic` and the root's world subspace columns `s_b`.
+    pub fn prepare<const NV: usize>(
+        &mut self,
+        m: &[[f64; NV]; NV],
+        f_crb: &[Force<f64>; NV],
+        ic: &Inertia<f64>,
+        s_b: &[Motion<f64>],
+    ) -> Result<(), Unsupported> {
         let nb = self.nb.ok_or(Unsupported)?;
-        let mut a = [[0.0; BB]; BB];
-        for x in 0..nb {
-            for y in 0..=x {
-                a[x][y] = m[x][y];
-            }
-        }
+        let mut a = inertia6(ic);
         for br in &mut self.branches {
-            by_shape!(nb, br, prepare_branch::<NV>(br, m, nb, &mut a))?;
+            by_shape!(nb, br, prepare_branch::<NV>(br, m, f_crb, nb, &mut a))?;
         }
-        match nb {
-            6 => cholesky::<6, BB>(&mut a, nb)?,
-            _ => cholesky::<0, BB>(&mut a, nb)?,
-        }
+        let mut inv = [0.0; BB];
+        cholesky::<BB, BB>(&mut a, &mut inv, nb)?;
+        self.sb = BaseColumns::new(s_b)?;
         self.a = a;
+        self.a_inv = inv;
         Ok(())
     }
 
@@ -462,30 +613,24 @@ impl BaseSchur {
     /// the constraint right-hand sides `beta` (by global row).
     pub fn solve(&self, f: &[f64], beta: &[f64], lambda: &mut [f64], ddq: &mut [f64]) {
         let Some(nb) = self.nb else { return };
-        let mut rb = [0.0; BB];
-        for c in 0..nb {
-            rb[c] = f.get(c).copied().unwrap_or(0.0);
+        let mut fb = [0.0; BB];
+        for (x, y) in fb.iter_mut().zip(f) {
+            *x = *y;
         }
-        let mut u = [[0.0; BN]; NBR];
+        let mut rb = self.sb.solve_tr(fb);
+        let mut y = [[0.0; BN]; NBR];
         let mut g = [[0.0; BR]; NBR];
-        for ((br, u), g) in self.branches.iter().zip(u.iter_mut()).zip(g.iter_mut()) {
-            by_shape!(nb, br, solve_branch_down(br, nb, f, beta, u, g, &mut rb));
+        for ((br, y), g) in self.branches.iter().zip(y.iter_mut()).zip(g.iter_mut()) {
+            by_shape!(nb, br, solve_branch_down(br, f, beta, y, g, &mut rb));
         }
-        match nb {
-            6 => {
-                forward::<6, BB>(&self.a, &mut rb, nb);
-                backward::<6, BB>(&self.a, &mut rb, nb);
-            }
-            _ => {
-                forward::<0, BB>(&self.a, &mut rb, nb);
-                backward::<0, BB>(&self.a, &mut rb, nb);
-            }
+        forward::<BB, BB>(&self.a, &self.a_inv, &mut rb, nb);
+        backward::<BB, BB>(&self.a, &self.a_inv, &mut rb, nb);
+        for ((br, y), g) in self.branches.iter().zip(y.iter_mut()).zip(g.iter_mut()) {
+            by_shape!(nb, br, solve_branch_up(br, &rb, y, g, lambda, ddq));
         }
-        for ((br, u), g) in self.branches.iter().zip(u.iter()).zip(g.iter_mut()) {
-            by_shape!(nb, br, solve_branch_up(br, nb, &rb, u, g, lambda, ddq));
-        }
-        for (x, a) in ddq.iter_mut().zip(&rb[..nb]) {
-            *x = *a;
+        // a_b = S_b⁻¹ ψ
+        for (x, a) in ddq.iter_mut().zip(self.sb.solve(rb)) {
+            *x = a;
         }
     }
 }

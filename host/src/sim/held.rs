@@ -32,7 +32,7 @@ use super::error::SimError;
 use super::mode_dynamics::{FootKin, NC};
 use super::tree_factor::TreeFactor;
 use super::unrolled::{cholesky_lower, cholesky_solve, with_len};
-use strider_firmware::dynamics::{dynamics_terms, gravity_acceleration, ContactKind};
+use strider_firmware::dynamics::{dynamics_terms, dynamics_terms_without_root_rows, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
 use strider_firmware::spatial::{Mat3, Vec3};
 
@@ -74,6 +74,9 @@ pub struct HeldContacts<const NV: usize> {
     y: Box<[ChainRows<NV>; NBLK]>,
     /// Per block: its rows of `Z = Y D⁻¹` along its chain.
     z: Box<[ChainRows<NV>; NBLK]>,
+    /// Per block: the spatial row `r` (`[lin; ang]`, force-like) of each of
+    /// its rows, `J`'s entry at a dof with the world column `s` being `r · s`.
+    spatial: Box<[[[f64; 6]; R_MAX]; NBLK]>,
     /// `−γ − k_d J q̇ − k_p e` per row.
     base_rhs: [f64; NC],
     nle: [f64; NV],
@@ -135,6 +138,7 @@ impl<const NV: usize> HeldContacts<NV> {
             nblk: 0,
             y: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
             z: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
+            spatial: Box::new([[[0.0; 6]; R_MAX]; NBLK]),
             base_rhs: [0.0; NC],
             nle: [0.0; NV],
             dinv: [0.0; NV],
@@ -197,12 +201,21 @@ impl<const NV: usize> HeldContacts<NV> {
     ) -> Result<(), SimError> {
         self.invalidate();
         let nv = model.nv();
-        dynamics_terms(model, data, q, v)?;
+        // through the base, the root's rows of M are not needed
+        let through_base = self.use_schur && self.schur.fits(feet, modes);
+        if through_base {
+            dynamics_terms_without_root_rows(model, data, q, v)?;
+        } else {
+            dynamics_terms(model, data, q, v)?;
+        }
         let k = self.foot_rows(model, data, feet, modes, baumgarte)?;
         self.k = k;
         self.nle[..nv].copy_from_slice(&data.nle[..nv]);
-        self.schur_ready = self.use_schur && self.prepare_schur(&data.m).is_ok();
+        self.schur_ready = through_base && self.prepare_schur(model, data).is_ok();
         if !self.schur_ready {
+            if through_base {
+                dynamics_terms(model, data, q, v)?;
+            }
             self.tf.factor(&data.m)?;
             for i in 0..nv {
                 self.dinv[i] = 1.0 / self.tf.d(i);
@@ -264,8 +277,13 @@ impl<const NV: usize> HeldContacts<NV> {
             // and the position error
             let (mut gamma, mut jv, mut err) = ([0.0; 6], [0.0; 6], [0.0; 6]);
             let yk = &mut self.y[nblk];
+            let sp = &mut self.spatial[nblk];
             match f.kind {
                 ContactKind::Point => {
+                    // r = [e; p × e] for the world axes e
+                    sp[0] = [1.0, 0.0, 0.0, 0.0, p.z, -p.y];
+                    sp[1] = [0.0, 1.0, 0.0, -p.z, 0.0, p.x];
+                    sp[2] = [0.0, 0.0, 1.0, p.y, -p.x, 0.0];
                     // world-aligned rows at the foot point
                     for (yp, &col) in yk.iter_mut().zip(ch) {
                         let s = data.o_s[col];
@@ -281,6 +299,13 @@ impl<const NV: usize> HeldContacts<NV> {
                 ContactKind::Flat => {
                     // rows in the sole's axes: [linear; angular] at its origin
                     let r = om.rot;
+                    for k in 0..3 {
+                        // r = [a; p × a] and [0; a] for the sole's axes a
+                        let a = r.col(k);
+                        let pa = p.cross(a);
+                        sp[k] = [a.x, a.y, a.z, pa.x, pa.y, pa.z];
+                        sp[k + 3] = [0.0, 0.0, 0.0, a.x, a.y, a.z];
+                    }
                     for (yp, &col) in yk.iter_mut().zip(ch) {
                         let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
@@ -306,15 +331,21 @@ impl<const NV: usize> HeldContacts<NV> {
         Ok(k)
     }
 
-    /// The system through the floating base from the rows of `J` (in `y`)
-    /// and `M`; fails when its structure does not fit.
-    fn prepare_schur(&mut self, m: &[[f64; NV]; NV]) -> Result<(), super::base_schur::Unsupported> {
+    /// The system through the floating base from the rows of `J` (in `y`
+    /// and `spatial`) and the terms of [`dynamics_terms_without_root_rows`];
+    /// fails when its structure does not fit.
+    fn prepare_schur<const NB: usize>(
+        &mut self,
+        model: &Model<f64, NB, NV>,
+        data: &Data<f64, NB, NV>,
+    ) -> Result<(), super::base_schur::Unsupported> {
         self.schur.clear_rows();
-        for (bl, y) in self.blocks[..self.nblk].iter().zip(self.y.iter()) {
+        for ((bl, y), sp) in self.blocks[..self.nblk].iter().zip(self.y.iter()).zip(self.spatial.iter()) {
             let chain = if bl.len == 0 { &[][..] } else { self.tf.chain(bl.last) };
-            self.schur.add_rows(bl.foot, bl.row, bl.rows, chain, &y[..bl.len])?;
+            self.schur.add_rows(bl.foot, bl.row, &sp[..bl.rows], chain, &y[..bl.len])?;
         }
-        self.schur.prepare(m)
+        let nb = model.bodies.first().map(|b| b.nv()).unwrap_or(0);
+        self.schur.prepare(&data.m, &data.f_crb, &data.ycrb[0], &data.o_s[..nb])
     }
 
     /// `Y = J L⁻¹` (in place of `J`), `Z = Y D⁻¹` and the lower triangle of
