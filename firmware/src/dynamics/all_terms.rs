@@ -361,7 +361,12 @@ mod tests {
         let v: [f64; 16] = core::array::from_fn(|i| 0.6 * (1.1 * i as f64).sin());
         let mut d: Data<f64, 8, 16> = Data::new();
         assert!(dynamics_terms(&m, &mut d, &q[..nq], &v[..nv]).is_ok());
+        // a workspace full of garbage: every entry is written, the root's
+        // rows and columns with zeros
         let mut d2: Data<f64, 8, 16> = Data::new();
+        for row in d2.m.iter_mut() {
+            row.fill(f64::NAN);
+        }
         assert!(dynamics_terms_without_root_rows(&m, &mut d2, &q[..nq], &v[..nv]).is_ok());
         let nb = m.bodies[0].nv();
         for r in 0..nv {
@@ -369,8 +374,19 @@ mod tests {
             for c in 0..nv {
                 if r >= nb && c >= nb {
                     assert_eq!(d2.m[r][c], d.m[r][c]);
+                } else {
+                    assert_eq!(d2.m[r][c], 0.0);
                 }
             }
+        }
+        // and the full terms write every entry of M
+        let mut d3: Data<f64, 8, 16> = Data::new();
+        for row in d3.m.iter_mut() {
+            row.fill(f64::NAN);
+        }
+        assert!(dynamics_terms(&m, &mut d3, &q[..nq], &v[..nv]).is_ok());
+        for r in 0..nv {
+            assert_eq!(d3.m[r][..nv], d.m[r][..nv]);
         }
         for r in 0..nb {
             for c in 0..nv {

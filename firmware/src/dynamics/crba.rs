@@ -35,7 +35,8 @@ pub fn crba<T: Real, const NB: usize, const NV: usize>(
 /// in `data.ycrb` and the world subspace columns `data.o_s`, accumulate the
 /// composite inertias (leaves to root, in place) and fill `data.m` (full,
 /// symmetric) and `data.f_crb`. Without `root_rows`, the rows and columns
-/// of `M` of the root bodies' dofs (and their `data.f_crb`) are not written.
+/// of `M` of the root bodies' dofs are zero (and their `data.f_crb` is not
+/// written).
 pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: usize>(
     model: &Model<T, NB, NV>,
     data: &mut Data<T, NB, NV>,

@@ -270,7 +270,7 @@ fn prepare_branch<const B: usize, const N: usize, const R: usize, const NV: usiz
     }
     cholesky::<R, BR>(&mut br.ls, &mut br.ls_inv, r)?;
     forward_rows::<R, BR, B, BB>(&br.ls, &br.ls_inv, &mut br.f, r, nb);
-    // a −= Qᵀ Q, a += Fᵀ F
+    // a −= Qᵀ Q, a += Fᵀ F (whole rows: they vectorize)
     for x in 0..nb {
         let mut row = a[x];
         for i in 0..n {

@@ -208,13 +208,16 @@ impl<const NV: usize> HeldContacts<NV> {
         } else {
             dynamics_terms(model, data, q, v)?;
         }
-        let k = self.foot_rows(model, data, feet, modes, baumgarte)?;
+        // through the base, the base columns of J are its spatial rows
+        let nb = model.bodies.first().map(|b| b.nv()).unwrap_or(0);
+        let k = self.foot_rows(model, data, feet, modes, baumgarte, if through_base { nb } else { 0 })?;
         self.k = k;
         self.nle[..nv].copy_from_slice(&data.nle[..nv]);
         self.schur_ready = through_base && self.prepare_schur(model, data).is_ok();
         if !self.schur_ready {
             if through_base {
                 dynamics_terms(model, data, q, v)?;
+                self.foot_rows(model, data, feet, modes, baumgarte, 0)?;
             }
             self.tf.factor(&data.m)?;
             for i in 0..nv {
@@ -230,8 +233,9 @@ impl<const NV: usize> HeldContacts<NV> {
     }
 
     /// The kinematics of every foot ([`HeldContacts::kin`],
-    /// [`HeldContacts::rot`]) and, for each foot in contact, its rows of `J`
-    /// along its chain (into `y`), `−γ − k_d J q̇ − k_p e` and its block;
+    /// [`HeldContacts::rot`]) and, for each foot in contact, its spatial rows
+    /// (into `spatial`), its rows of `J` along its chain from the position
+    /// `from` on (into `y`), `−γ − k_d J q̇ − k_p e` and its block;
     /// returns the number of rows. Reads the world-frame terms of
     /// [`dynamics_terms`] in `data`.
     #[inline(never)]
@@ -242,6 +246,7 @@ impl<const NV: usize> HeldContacts<NV> {
         feet: &[Foot],
         modes: &[ContactState],
         baumgarte: Option<Baumgarte>,
+        from: usize,
     ) -> Result<usize, SimError> {
         let g = gravity_acceleration(model);
         let (kp, kd) = baumgarte.map(|b| (b.kp, b.kd)).unwrap_or((0.0, 0.0));
@@ -285,7 +290,7 @@ impl<const NV: usize> HeldContacts<NV> {
                     sp[1] = [0.0, 1.0, 0.0, -p.z, 0.0, p.x];
                     sp[2] = [0.0, 0.0, 1.0, p.y, -p.x, 0.0];
                     // world-aligned rows at the foot point
-                    for (yp, &col) in yk.iter_mut().zip(ch) {
+                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
                         let s = data.o_s[col];
                         let l = s.lin + s.ang.cross(p);
                         yp[..3].copy_from_slice(&l.to_array());
@@ -306,7 +311,7 @@ impl<const NV: usize> HeldContacts<NV> {
                         sp[k] = [a.x, a.y, a.z, pa.x, pa.y, pa.z];
                         sp[k + 3] = [0.0, 0.0, 0.0, a.x, a.y, a.z];
                     }
-                    for (yp, &col) in yk.iter_mut().zip(ch) {
+                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
                         let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
                         let w = r.tr_mul_vec(s.ang);
