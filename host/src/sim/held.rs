@@ -34,7 +34,7 @@ use super::tree_factor::TreeFactor;
 use super::unrolled::{cholesky_lower, cholesky_solve, with_len};
 use strider_firmware::dynamics::{dynamics_terms, dynamics_terms_without_root_rows, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
-use strider_firmware::spatial::{Mat3, Vec3};
+use strider_firmware::spatial::{Mat3, Se3, Vec3};
 
 /// The most rows of one foot (a flat foot's wrench).
 const R_MAX: usize = 6;
@@ -61,6 +61,8 @@ pub struct HeldContacts<const NV: usize> {
     /// Per foot: the last dof of its body (its chain), `None` if the body has
     /// no dofs.
     last: Vec<Option<usize>>,
+    /// Per foot: whether its frame is a pure translation of its body's.
+    translated: Vec<bool>,
     /// Per pair of feet (`a · nfeet + b`): the length of the common prefix of
     /// their chains (the dofs that move both).
     common: Vec<usize>,
@@ -124,6 +126,10 @@ impl<const NV: usize> HeldContacts<NV> {
                 common.push(chain(a).iter().zip(chain(b)).take_while(|(x, y)| x == y).count());
             }
         }
+        let translated = feet
+            .iter()
+            .map(|f| model.frames.get(f.frame).is_some_and(|fr| fr.placement.rot == Mat3::identity()))
+            .collect();
         let foot_bodies: Vec<usize> = feet.iter().map(|f| model.frames.get(f.frame).map(|fr| fr.body).unwrap_or(0)).collect();
         HeldContacts {
             schur: BaseSchur::new(model, &foot_bodies),
@@ -131,6 +137,7 @@ impl<const NV: usize> HeldContacts<NV> {
             schur_ready: false,
             tf,
             last,
+            translated,
             common,
             nfeet: feet.len(),
             k: 0,
@@ -257,7 +264,12 @@ impl<const NV: usize> HeldContacts<NV> {
         for (fi, f) in feet.iter().enumerate() {
             let fr = model.frames.get(f.frame).ok_or(ModelError::NoSuchFrame)?;
             let body = fr.body;
-            let om = data.o_m_i[body].compose(&fr.placement);
+            let ob = &data.o_m_i[body];
+            let om = if self.translated.get(fi).copied().unwrap_or(false) {
+                Se3::new(ob.rot, ob.act_point(fr.placement.trans))
+            } else {
+                ob.compose(&fr.placement)
+            };
             let p = om.trans;
             let ov = data.ov[body];
             let vp = ov.lin + ov.ang.cross(p);
