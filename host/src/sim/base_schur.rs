@@ -42,6 +42,7 @@
 //! [`super::held::HeldContacts`] uses the general sparse path otherwise.
 #![allow(clippy::needless_range_loop)]
 
+use super::unrolled::len;
 use strider_firmware::model::{Model, NO_PARENT};
 use strider_firmware::spatial::{Force, Inertia, Motion};
 
@@ -123,18 +124,6 @@ pub struct BaseSchur {
     a_inv: [f64; BB],
     /// The root's subspace columns `S_b`.
     sb: BaseColumns,
-}
-
-/// The length of a kernel's loop: the constant `N`, or the run-time `n` for
-/// `N = 0`, at most the capacity `C`.
-#[inline(always)]
-const fn len<const N: usize, const C: usize>(n: usize) -> usize {
-    let l = if N == 0 { n } else { N };
-    if l < C {
-        l
-    } else {
-        C
-    }
 }
 
 /// Lower Cholesky factor of the leading `n×n` block of `a` in place (lower

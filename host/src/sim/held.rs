@@ -31,7 +31,7 @@ use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::SimError;
 use super::mode_dynamics::{FootKin, NC};
 use super::tree_factor::TreeFactor;
-use super::unrolled::{cholesky_lower, cholesky_solve, with_len};
+use super::unrolled::{cholesky_lower, cholesky_solve, len, with_len};
 use strider_firmware::dynamics::{dynamics_terms, dynamics_terms_without_root_rows, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
 use strider_firmware::spatial::{Mat3, Se3, Vec3};
@@ -471,19 +471,6 @@ struct Block {
     /// The last dof of the foot's chain and the chain's length.
     last: usize,
     len: usize,
-}
-
-/// The length of a kernel's loop: the constant `N`, or the run-time `n`
-/// for `N = 0` (the kernels below are compiled once per `N` of
-/// [`with_len!`], and once with `N = 0` for other lengths).
-#[inline(always)]
-const fn len<const N: usize, const NV: usize>(n: usize) -> usize {
-    let l = if N == 0 { n } else { N };
-    if l < NV {
-        l
-    } else {
-        NV
-    }
 }
 
 /// `y ← L⁻ᵀ y` for the first `R` rows `y` of one foot given along its chain

@@ -68,6 +68,19 @@ macro_rules! with_len {
 
 pub(crate) use with_len;
 
+/// The length of a kernel's loop: the constant `N`, or the run-time `n` for
+/// `N = 0` (a kernel compiled once per `N` of [`with_len!`] or of a fixed
+/// shape, and once with `N = 0` for other lengths), at most the capacity `C`.
+#[inline(always)]
+pub(crate) const fn len<const N: usize, const C: usize>(n: usize) -> usize {
+    let l = if N == 0 { n } else { N };
+    if l < C {
+        l
+    } else {
+        C
+    }
+}
+
 use strider_firmware::model::ModelError;
 
 /// The Cholesky factor `L` (`a = L Lᵀ`) of the leading `n×n` block of the SPD
