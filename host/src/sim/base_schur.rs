@@ -537,7 +537,8 @@ impl BaseSchur {
     /// by their spatial rows `spatial` (`[lin; ang]`, force-like: a row of
     /// `J` at a dof with the world subspace column `s` is `r · s`) and along
     /// the foot's chain of dofs `chain` (`jr[p][d]`: row `d` at the dof
-    /// `chain[p]`; only the entries past the base's dofs are read).
+    /// `chain[p]`; only the entries past the base's dofs are read, and of a
+    /// row `jr[p]` only the first `spatial.len()` entries are used).
     pub fn add_rows(
         &mut self,
         foot: usize,
@@ -553,6 +554,18 @@ impl BaseSchur {
         if br.r + rows > BR || chain.len() < nb || jr.len() < chain.len() {
             return Err(Unsupported);
         }
+        let (leg, jr_leg) = (&chain[nb..], &jr[nb..chain.len()]);
+        // the common case, the branch's first rows along the whole branch
+        // (a foot at the end of a serial leg): `Jᵀ` is the rows as given
+        if br.r == 0 && leg.len() == br.n && leg.iter().enumerate().all(|(i, &d)| d == br.start + i) {
+            br.v[..br.n].copy_from_slice(jr_leg);
+            br.jb[..rows].copy_from_slice(spatial);
+            for (d, r) in br.rows[..rows].iter_mut().enumerate() {
+                *r = row + d;
+            }
+            br.r = rows;
+            return Ok(());
+        }
         for (d, r) in spatial.iter().enumerate() {
             let k = br.r + d;
             br.rows[k] = row + d;
@@ -561,7 +574,7 @@ impl BaseSchur {
                 vi[k] = 0.0;
             }
         }
-        for (&dof, jp) in chain[nb..].iter().zip(&jr[nb..]) {
+        for (&dof, jp) in leg.iter().zip(jr_leg) {
             let i = dof.checked_sub(br.start).filter(|&i| i < br.n).ok_or(Unsupported)?;
             let vi = &mut br.v[i];
             for d in 0..rows {
@@ -679,9 +692,14 @@ mod tests {
     }
 
     fn assert_close(a: &[f64], b: &[f64], what: &str) {
+        assert_close_to(a, b, 1e-12, what);
+    }
+
+    /// `a = b` to `tol` times the largest entry of `b` (at least 1).
+    fn assert_close_to(a: &[f64], b: &[f64], tol: f64, what: &str) {
         let scale = b.iter().fold(1.0f64, |s, x| s.max(x.abs()));
         for (i, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!((x - y).abs() <= 1e-12 * scale, "{what}[{i}]: {x} vs {y} (scale {scale})");
+            assert!((x - y).abs() <= tol * scale, "{what}[{i}]: {x} vs {y} (scale {scale})");
         }
     }
 
@@ -722,6 +740,69 @@ mod tests {
             }
             assert!(checked >= 30, "only {checked} states checked");
         }
+    }
+
+    /// Feet that do not end their branch (a point foot on the third body of
+    /// a 4-dof leg, one leg with a second point foot at its tip) take the
+    /// general row placement, and match the sparse path too.
+    #[test]
+    fn feet_inside_their_branch_match_the_sparse_path() {
+        use strider_firmware::model::{Joint, Model};
+        use strider_firmware::spatial::{Inertia, Mat3, Se3, Vec3};
+        let mut m: RobotModel = Model::new("two long legs").unwrap();
+        let inertia = |mass: f64, c: [f64; 3]| {
+            let i = [[0.03, 0.001, -0.002], [0.001, 0.02, 0.0015], [-0.002, 0.0015, 0.025]];
+            Inertia::new(mass, Vec3::from_array(c), Mat3::from_f64(i))
+        };
+        let at = |x: f64, y: f64, z: f64| Se3::translation(Vec3::new(x, y, z));
+        let base = m.add_body("base", None, Joint::FreeFlyer, Se3::identity(), inertia(3.0, [0.01, -0.02, 0.03])).unwrap();
+        let axis = Vec3::new(0.3, 0.9, -0.2).scale(1.0 / (0.09f64 + 0.81 + 0.04).sqrt());
+        let mut names = Vec::new();
+        for (leg, y) in [("l", 0.12), ("r", -0.12)] {
+            let hip = m.add_body(&format!("hip_{leg}"), Some(base), Joint::RevoluteX, at(0.2, y, -0.05), inertia(0.5, [0.0, 0.01, -0.04]));
+            let thigh = m.add_body(&format!("thigh_{leg}"), hip.ok(), Joint::RevoluteY, at(0.0, 0.03, -0.1), inertia(0.4, [0.01, 0.0, -0.08]));
+            let shank = m
+                .add_body(&format!("shank_{leg}"), thigh.ok(), Joint::revolute(axis), at(0.01, 0.0, -0.16), inertia(0.2, [0.0, -0.005, -0.07]))
+                .unwrap();
+            let toe = m.add_body(&format!("toe_{leg}"), Some(shank), Joint::RevoluteY, at(0.0, 0.0, -0.15), inertia(0.05, [0.02, 0.0, -0.01])).unwrap();
+            m.add_frame(&format!("ankle_{leg}"), shank, at(0.0, 0.01, -0.14)).unwrap();
+            m.add_frame(&format!("tip_{leg}"), toe, at(0.05, 0.0, -0.02)).unwrap();
+            names.push(format!("ankle_{leg}"));
+            if leg == "r" {
+                names.push(format!("tip_{leg}"));
+            }
+        }
+        let feet: Vec<Foot> =
+            names.iter().map(|n| Foot { name: n.clone(), frame: m.frame_index(n).unwrap(), kind: ContactKind::Point }).collect();
+        let (nq, nv) = (m.nq(), m.nv());
+        let mut rng = Lcg(11);
+        let mut checked = 0;
+        for _ in 0..20 {
+            let mut q: Vec<f64> = (0..nq).map(|_| 0.4 * rng.next()).collect();
+            m.normalize(&mut q).unwrap();
+            let v: Vec<f64> = (0..nv).map(|_| rng.next()).collect();
+            let tau: Vec<f64> = (0..nv).map(|i| if i < 6 { 0.0 } else { 0.3 * rng.next() }).collect();
+            let mut modes = vec![ContactState::free(); feet.len()];
+            for (i, md) in modes.iter_mut().enumerate() {
+                md.mode = ContactMode::Stick;
+                md.anchor = [0.02 * rng.next(), 0.1 * i as f64, -0.3];
+            }
+            let Some(((ddq, lam), (ddq_ref, lam_ref), through)) = both(&m, &feet, &modes, &q, &v, &tau) else { continue };
+            // the right leg's 6 rows on its 4 dofs are dependent: the sparse path
+            assert!(!through);
+            assert_eq!(ddq, ddq_ref);
+            assert_eq!(lam, lam_ref);
+            // without the tip, every foot goes through the base
+            modes[2].mode = ContactMode::Free;
+            let Some(((ddq, lam), (ddq_ref, lam_ref), through)) = both(&m, &feet, &modes, &q, &v, &tau) else { continue };
+            assert!(through);
+            // rounding only: these random legs come near singular postures
+            // (up to ~1e-11 relative seen), a wrong term would show at O(1)
+            assert_close_to(&ddq, &ddq_ref, 1e-10, "ddq");
+            assert_close_to(&lam, &lam_ref, 1e-10, "lambda");
+            checked += 1;
+        }
+        assert!(checked >= 15, "only {checked} states checked");
     }
 
     /// A flat foot has 6 rows on a 3-dof leg: its branch system is singular,
