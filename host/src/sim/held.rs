@@ -20,6 +20,12 @@
 //! `q̈₀ = M⁻¹ (τ − nle)`, `(J M⁻¹ Jᵀ) λ = −γ − k_d J q̇ − k_p e − J q̈₀`,
 //! `q̈ = q̈₀ + M⁻¹ Jᵀ λ`.
 //!
+//! When the tree is a floating base with legs and every foot in contact sits
+//! on a leg, [`HeldContacts::prepare`] instead reduces the system onto the
+//! base ([`BaseSchur`]: per-leg 3×3 factors and one 6×6, from the terms of
+//! [`dynamics_terms_without_root_rows`]) and keeps the sparse factor as the
+//! fallback when a leg's rows are dependent on its own dofs.
+//!
 //! A sampled controller changes the torques at a state the integrator has
 //! just evaluated (the end of a step), so the simulator reuses the prepared
 //! state there ([`HeldContacts::prepared_for`]).

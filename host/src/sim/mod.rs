@@ -7,8 +7,9 @@
 //!
 //! One concept per file: [`integrator`], [`events`], [`contact_mode`],
 //! [`mode_dynamics`] (forces and impacts in a mode), [`held`] (the fast
-//! path of held contacts; [`tree_factor`], and `unrolled` for its short
-//! fixed-length kernels), [`terrain`],
+//! path of held contacts: `base_schur` through the floating base, else
+//! [`tree_factor`]; `unrolled` for their short fixed-length kernels),
+//! [`terrain`],
 //! [`controller`], [`config`], [`simulator`] (the event-driven loop),
 //! [`trajectory`], [`floquet`], [`error`].
 
