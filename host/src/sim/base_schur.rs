@@ -38,7 +38,9 @@
 //! sit on a branch (not on the root body) with `S_i` positive definite (the
 //! foot's rows independent on its branch's dofs: e.g. a point foot on a
 //! 3-dof leg away from its singular postures, not a flat foot on one), and a
-//! 6-dof root (a free-flyer) with `S_b` invertible;
+//! 6-dof root whose first three subspace columns are translations (a
+//! free-flyer, quaternion or Bryant) with `S_b` invertible, and at most 8
+//! branches of at most 6 dofs and 6 contact rows each;
 //! [`super::held::HeldContacts`] uses the general sparse path otherwise.
 #![allow(clippy::needless_range_loop)]
 
@@ -49,7 +51,7 @@ use strider_firmware::spatial::{Force, Inertia, Motion};
 #[cfg(doc)]
 use strider_firmware::dynamics::dynamics_terms_without_root_rows;
 
-/// The most base dofs (a free-flyer).
+/// The base's dofs (a free-flyer) and the size of a spatial vector.
 const BB: usize = 6;
 /// The most dofs of one branch.
 const BN: usize = 6;
