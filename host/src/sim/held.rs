@@ -20,20 +20,27 @@
 //! `q̈₀ = M⁻¹ (τ − nle)`, `(J M⁻¹ Jᵀ) λ = −γ − k_d J q̇ − k_p e − J q̈₀`,
 //! `q̈ = q̈₀ + M⁻¹ Jᵀ λ`.
 //!
+//! When the tree is a floating base with legs and every foot in contact sits
+//! on a leg, [`HeldContacts::prepare`] instead reduces the system onto the
+//! base ([`BaseSchur`]: per-leg 3×3 factors and one 6×6, from the terms of
+//! [`dynamics_terms_without_root_rows`]) and keeps the sparse factor as the
+//! fallback when a leg's rows are dependent on its own dofs.
+//!
 //! A sampled controller changes the torques at a state the integrator has
 //! just evaluated (the end of a step), so the simulator reuses the prepared
 //! state there ([`HeldContacts::prepared_for`]).
 #![allow(clippy::needless_range_loop)]
 
+use super::base_schur::BaseSchur;
 use super::config::Baumgarte;
 use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::SimError;
 use super::mode_dynamics::{FootKin, NC};
 use super::tree_factor::TreeFactor;
-use super::unrolled::{cholesky_lower, cholesky_solve, with_len};
-use strider_firmware::dynamics::{dynamics_terms, gravity_acceleration, ContactKind};
+use super::unrolled::{cholesky_lower, cholesky_solve, len, with_len};
+use strider_firmware::dynamics::{dynamics_terms, dynamics_terms_without_root_rows, gravity_acceleration, ContactKind};
 use strider_firmware::model::{Data, Model, ModelError};
-use strider_firmware::spatial::{Mat3, Vec3};
+use strider_firmware::spatial::{Mat3, Se3, Vec3};
 
 /// The most rows of one foot (a flat foot's wrench).
 const R_MAX: usize = 6;
@@ -60,6 +67,8 @@ pub struct HeldContacts<const NV: usize> {
     /// Per foot: the last dof of its body (its chain), `None` if the body has
     /// no dofs.
     last: Vec<Option<usize>>,
+    /// Per foot: whether its frame is a pure translation of its body's.
+    translated: Vec<bool>,
     /// Per pair of feet (`a · nfeet + b`): the length of the common prefix of
     /// their chains (the dofs that move both).
     common: Vec<usize>,
@@ -73,6 +82,9 @@ pub struct HeldContacts<const NV: usize> {
     y: Box<[ChainRows<NV>; NBLK]>,
     /// Per block: its rows of `Z = Y D⁻¹` along its chain.
     z: Box<[ChainRows<NV>; NBLK]>,
+    /// Per block: the spatial row `r` (`[lin; ang]`, force-like) of each of
+    /// its rows, `J`'s entry at a dof with the world column `s` being `r · s`.
+    spatial: Box<[[[f64; 6]; R_MAX]; NBLK]>,
     /// `−γ − k_d J q̇ − k_p e` per row.
     base_rhs: [f64; NC],
     nle: [f64; NV],
@@ -91,6 +103,12 @@ pub struct HeldContacts<const NV: usize> {
     key: Vec<f64>,
     /// The modes and anchors the rows were built for.
     key_modes: Vec<(ContactMode, [f64; 3])>,
+    /// The system through the floating base ([`BaseSchur`]), used when
+    /// `use_schur` and its structure fits the prepared state (`schur_ready`);
+    /// the sparse factor and the Delassus matrix otherwise.
+    schur: BaseSchur,
+    use_schur: bool,
+    schur_ready: bool,
 }
 
 impl<const NV: usize> HeldContacts<NV> {
@@ -114,9 +132,18 @@ impl<const NV: usize> HeldContacts<NV> {
                 common.push(chain(a).iter().zip(chain(b)).take_while(|(x, y)| x == y).count());
             }
         }
+        let translated = feet
+            .iter()
+            .map(|f| model.frames.get(f.frame).is_some_and(|fr| fr.placement.rot == Mat3::identity()))
+            .collect();
+        let foot_bodies: Vec<usize> = feet.iter().map(|f| model.frames.get(f.frame).map(|fr| fr.body).unwrap_or(0)).collect();
         HeldContacts {
+            schur: BaseSchur::new(model, &foot_bodies),
+            use_schur: true,
+            schur_ready: false,
             tf,
             last,
+            translated,
             common,
             nfeet: feet.len(),
             k: 0,
@@ -124,6 +151,7 @@ impl<const NV: usize> HeldContacts<NV> {
             nblk: 0,
             y: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
             z: Box::new([[[0.0; R_MAX]; NV]; NBLK]),
+            spatial: Box::new([[[0.0; 6]; R_MAX]; NBLK]),
             base_rhs: [0.0; NC],
             nle: [0.0; NV],
             dinv: [0.0; NV],
@@ -134,6 +162,19 @@ impl<const NV: usize> HeldContacts<NV> {
             key: Vec::new(),
             key_modes: Vec::new(),
         }
+    }
+
+    /// Whether to solve through the floating base ([`BaseSchur`]) when the
+    /// structure allows (the default), or always by the sparse factor of `M`
+    /// and the Delassus matrix. Forgets the prepared state.
+    pub fn set_base_schur(&mut self, on: bool) {
+        self.use_schur = on;
+        self.invalidate();
+    }
+
+    /// Whether the prepared state is solved through the floating base.
+    pub fn solves_through_base(&self) -> bool {
+        self.schur_ready
     }
 
     /// Forget the prepared state.
@@ -173,16 +214,31 @@ impl<const NV: usize> HeldContacts<NV> {
     ) -> Result<(), SimError> {
         self.invalidate();
         let nv = model.nv();
-        dynamics_terms(model, data, q, v)?;
-        let k = self.foot_rows(model, data, feet, modes, baumgarte)?;
+        // through the base, the root's rows of M are not needed
+        let through_base = self.use_schur && self.schur.fits(feet, modes);
+        if through_base {
+            dynamics_terms_without_root_rows(model, data, q, v)?;
+        } else {
+            dynamics_terms(model, data, q, v)?;
+        }
+        // through the base, the base columns of J are its spatial rows
+        let nb = model.bodies.first().map(|b| b.nv()).unwrap_or(0);
+        let k = self.foot_rows(model, data, feet, modes, baumgarte, if through_base { nb } else { 0 })?;
         self.k = k;
         self.nle[..nv].copy_from_slice(&data.nle[..nv]);
-        self.tf.factor(&data.m)?;
-        for i in 0..nv {
-            self.dinv[i] = 1.0 / self.tf.d(i);
+        self.schur_ready = through_base && self.prepare_schur(model, data).is_ok();
+        if !self.schur_ready {
+            if through_base {
+                dynamics_terms(model, data, q, v)?;
+                self.foot_rows(model, data, feet, modes, baumgarte, 0)?;
+            }
+            self.tf.factor(&data.m)?;
+            for i in 0..nv {
+                self.dinv[i] = 1.0 / self.tf.d(i);
+            }
+            self.delassus();
+            cholesky_lower(&mut self.del, k)?;
         }
-        self.delassus();
-        cholesky_lower(&mut self.del, k)?;
         self.key.extend_from_slice(q);
         self.key.extend_from_slice(v);
         self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
@@ -190,8 +246,9 @@ impl<const NV: usize> HeldContacts<NV> {
     }
 
     /// The kinematics of every foot ([`HeldContacts::kin`],
-    /// [`HeldContacts::rot`]) and, for each foot in contact, its rows of `J`
-    /// along its chain (into `y`), `−γ − k_d J q̇ − k_p e` and its block;
+    /// [`HeldContacts::rot`]) and, for each foot in contact, its spatial rows
+    /// (into `spatial`), its rows of `J` along its chain from the position
+    /// `from` on (into `y`), `−γ − k_d J q̇ − k_p e` and its block;
     /// returns the number of rows. Reads the world-frame terms of
     /// [`dynamics_terms`] in `data`.
     #[inline(never)]
@@ -202,6 +259,7 @@ impl<const NV: usize> HeldContacts<NV> {
         feet: &[Foot],
         modes: &[ContactState],
         baumgarte: Option<Baumgarte>,
+        from: usize,
     ) -> Result<usize, SimError> {
         let g = gravity_acceleration(model);
         let (kp, kd) = baumgarte.map(|b| (b.kp, b.kd)).unwrap_or((0.0, 0.0));
@@ -212,7 +270,12 @@ impl<const NV: usize> HeldContacts<NV> {
         for (fi, f) in feet.iter().enumerate() {
             let fr = model.frames.get(f.frame).ok_or(ModelError::NoSuchFrame)?;
             let body = fr.body;
-            let om = data.o_m_i[body].compose(&fr.placement);
+            let ob = &data.o_m_i[body];
+            let om = if self.translated.get(fi).copied().unwrap_or(false) {
+                Se3::new(ob.rot, ob.act_point(fr.placement.trans))
+            } else {
+                ob.compose(&fr.placement)
+            };
             let p = om.trans;
             let ov = data.ov[body];
             let vp = ov.lin + ov.ang.cross(p);
@@ -237,10 +300,15 @@ impl<const NV: usize> HeldContacts<NV> {
             // and the position error
             let (mut gamma, mut jv, mut err) = ([0.0; 6], [0.0; 6], [0.0; 6]);
             let yk = &mut self.y[nblk];
+            let sp = &mut self.spatial[nblk];
             match f.kind {
                 ContactKind::Point => {
+                    // r = [e; p × e] for the world axes e
+                    sp[0] = [1.0, 0.0, 0.0, 0.0, p.z, -p.y];
+                    sp[1] = [0.0, 1.0, 0.0, -p.z, 0.0, p.x];
+                    sp[2] = [0.0, 0.0, 1.0, p.y, -p.x, 0.0];
                     // world-aligned rows at the foot point
-                    for (yp, &col) in yk.iter_mut().zip(ch) {
+                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
                         let s = data.o_s[col];
                         let l = s.lin + s.ang.cross(p);
                         yp[..3].copy_from_slice(&l.to_array());
@@ -254,7 +322,14 @@ impl<const NV: usize> HeldContacts<NV> {
                 ContactKind::Flat => {
                     // rows in the sole's axes: [linear; angular] at its origin
                     let r = om.rot;
-                    for (yp, &col) in yk.iter_mut().zip(ch) {
+                    for k in 0..3 {
+                        // r = [a; p × a] and [0; a] for the sole's axes a
+                        let a = r.col(k);
+                        let pa = p.cross(a);
+                        sp[k] = [a.x, a.y, a.z, pa.x, pa.y, pa.z];
+                        sp[k + 3] = [0.0, 0.0, 0.0, a.x, a.y, a.z];
+                    }
+                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
                         let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
                         let w = r.tr_mul_vec(s.ang);
@@ -277,6 +352,23 @@ impl<const NV: usize> HeldContacts<NV> {
             k += rows;
         }
         Ok(k)
+    }
+
+    /// The system through the floating base from the rows of `J` (in `y`
+    /// and `spatial`) and the terms of [`dynamics_terms_without_root_rows`];
+    /// fails when its structure does not fit.
+    fn prepare_schur<const NB: usize>(
+        &mut self,
+        model: &Model<f64, NB, NV>,
+        data: &Data<f64, NB, NV>,
+    ) -> Result<(), super::base_schur::Unsupported> {
+        self.schur.clear_rows();
+        for ((bl, y), sp) in self.blocks[..self.nblk].iter().zip(self.y.iter()).zip(self.spatial.iter()) {
+            let chain = if bl.len == 0 { &[][..] } else { self.tf.chain(bl.last) };
+            self.schur.add_rows(bl.foot, bl.row, &sp[..bl.rows], chain, &y[..bl.len])?;
+        }
+        let nb = model.bodies.first().map(|b| b.nv()).unwrap_or(0);
+        self.schur.prepare(&data.m, &data.f_crb, &data.ycrb[0], &data.o_s[..nb])
     }
 
     /// `Y = J L⁻¹` (in place of `J`), `Z = Y D⁻¹` and the lower triangle of
@@ -331,6 +423,11 @@ impl<const NV: usize> HeldContacts<NV> {
         for ((x, t), n) in u.iter_mut().zip(tau).zip(&self.nle[..nv]) {
             *x = t - n;
         }
+        if self.schur_ready {
+            self.lambda = [0.0; NC];
+            self.schur.solve(&u[..nv], &self.base_rhs[..k], &mut self.lambda, ddq);
+            return;
+        }
         self.tf.solve_lt(&mut u[..nv]);
         let blocks = &self.blocks[..self.nblk];
         // J q̈₀ = Z u, per foot along its chain
@@ -380,19 +477,6 @@ struct Block {
     /// The last dof of the foot's chain and the chain's length.
     last: usize,
     len: usize,
-}
-
-/// The length of a kernel's loop: the constant `N`, or the run-time `n`
-/// for `N = 0` (the kernels below are compiled once per `N` of
-/// [`with_len!`], and once with `N = 0` for other lengths).
-#[inline(always)]
-const fn len<const N: usize, const NV: usize>(n: usize) -> usize {
-    let l = if N == 0 { n } else { N };
-    if l < NV {
-        l
-    } else {
-        NV
-    }
 }
 
 /// `y ← L⁻ᵀ y` for the first `R` rows `y` of one foot given along its chain
