@@ -251,7 +251,7 @@ fn emulate_tune() {
             "mc" => opts.measured_contacts = x != 0.0,
             "stand" => p.stand = x != 0.0,
             "bob" => p.bob = x,
-            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "bkp" | "bkd" | "ctkp" | "ctkd" => {}
+            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" => {}
             _ => panic!("{k}"),
         }
     }
@@ -266,6 +266,8 @@ fn emulate_tune() {
                 "pmax" => c.placement_max = x,
                 "pspeed" => c.placement_speed = x,
                 "spin" => c.spin_up_s = x,
+                "kp" => c.kp = [x; strider_shared::MAX_JOINTS],
+                "kd" => c.kd = [x; strider_shared::MAX_JOINTS],
                 "level" => c.placement_level = x,
                 "bkp" => c.base_kp = x,
                 "bkd" => c.base_kd = x,
