@@ -393,6 +393,9 @@ pub struct Device<F: Firmware = Sil> {
     noise_v: f64,
     delay_steps: usize,
     measured_contacts: bool,
+    /// `STRIDER_EMULATE_TRACE=N`: print the state every N steps (25 if N is
+    /// not a number), read once.
+    trace_every: Option<u64>,
     /// Steps run.
     pub steps: u64,
     /// Inject a NaN at this step.
@@ -482,6 +485,7 @@ impl<F: Firmware> Device<F> {
             noise_v: opts.noise_v,
             delay_steps: opts.delay_steps,
             measured_contacts: opts.measured_contacts,
+            trace_every: std::env::var("STRIDER_EMULATE_TRACE").ok().map(|v| v.parse().unwrap_or(25u64).max(1)),
             steps: 0,
             nan_at_step: None,
             log: Log::default(),
@@ -580,8 +584,7 @@ impl<F: Firmware> Device<F> {
             self.log.cycles = out.cycles;
         }
         self.log.mode = Some(out.mode);
-        let every: u64 = std::env::var("STRIDER_EMULATE_TRACE").ok().and_then(|v| v.parse().ok()).unwrap_or(25).max(1);
-        if self.steps % every == 0 && std::env::var("STRIDER_EMULATE_TRACE").is_ok() {
+        if self.trace_every.is_some_and(|every| self.steps.is_multiple_of(every)) {
             let c: String = self.sim.contacts().iter().map(|c| match c.mode { crate::sim::ContactMode::Free => '-', crate::sim::ContactMode::Stick => 'S', _ => '~' }).collect();
             let (planned, phase) = out.trace.unwrap_or((0, f32::NAN));
             let fz: Vec<String> = self.sim.contacts().iter().map(|c| format!("{:.2}", c.force[2])).collect();
