@@ -131,6 +131,13 @@ pub struct BaseSchur {
 /// Lower Cholesky factor of the leading `n×n` block of `a` in place (lower
 /// triangle read), with the reciprocals of its diagonal into `inv`. Fails on
 /// a pivot below `64 ε` times the largest diagonal entry (or not finite).
+///
+/// Computed as `L D Lᵀ` first (the columns `u_j = l_j l_jj`, the pivots
+/// `d_j = l_jj²`), so that the chain from one pivot to the next holds one
+/// division and no square root; the square roots (`l_jj = √d_j`,
+/// `1/l_jj = √d_j / d_j`) and the scaling of the columns come after, all
+/// independent of one another. The same factor as the textbook order up to
+/// round-off, which waits for a square root and a division per pivot.
 #[inline(always)]
 fn cholesky<const N: usize, const C: usize>(a: &mut [[f64; C]; C], inv: &mut [f64; C], n: usize) -> Result<(), Unsupported> {
     let n = len::<N, C>(n);
@@ -139,24 +146,37 @@ fn cholesky<const N: usize, const C: usize>(a: &mut [[f64; C]; C], inv: &mut [f6
         scale = scale.max(a[j][j].abs());
     }
     let tiny = scale * f64::EPSILON * 64.0;
+    // pivots d_j and their reciprocals
+    let mut d = [0.0f64; C];
+    let mut rd = [0.0f64; C];
     for j in 0..n {
-        let mut d = a[j][j];
+        // w_k = u_jk / d_k: row j of the unit factor
+        let mut w = [0.0f64; C];
+        let mut dj = a[j][j];
         for k in 0..j {
-            d -= a[j][k] * a[j][k];
+            w[k] = a[j][k] * rd[k];
+            dj -= w[k] * a[j][k];
         }
-        if !(d > tiny) || !d.is_finite() {
+        if !(dj > tiny) || !dj.is_finite() {
             return Err(Unsupported);
         }
-        let l = d.sqrt();
-        a[j][j] = l;
-        let r = 1.0 / l;
-        inv[j] = r;
+        d[j] = dj;
+        rd[j] = 1.0 / dj;
         for i in j + 1..n {
             let mut s = a[i][j];
             for k in 0..j {
-                s -= a[i][k] * a[j][k];
+                s -= a[i][k] * w[k];
             }
-            a[i][j] = s * r;
+            a[i][j] = s;
+        }
+    }
+    for j in 0..n {
+        let l = d[j].sqrt();
+        let r = l * rd[j];
+        a[j][j] = l;
+        inv[j] = r;
+        for i in j + 1..n {
+            a[i][j] *= r;
         }
     }
     Ok(())
@@ -703,6 +723,93 @@ mod tests {
         for (i, (x, y)) in a.iter().zip(b).enumerate() {
             assert!((x - y).abs() <= tol * scale, "{what}[{i}]: {x} vs {y} (scale {scale})");
         }
+    }
+
+    /// The textbook Cholesky order (a square root and a division per pivot,
+    /// each column scaled as it is made), the reference for `cholesky`.
+    fn textbook_cholesky<const C: usize>(a: &[[f64; C]; C], n: usize) -> Option<[[f64; C]; C]> {
+        let mut l = [[0.0; C]; C];
+        for j in 0..n {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            l[j][j] = d.sqrt();
+            for i in j + 1..n {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s / l[j][j];
+            }
+        }
+        Some(l)
+    }
+
+    /// `cholesky` (pivots first, square roots after) gives the textbook
+    /// factor to round-off on random symmetric positive definite matrices
+    /// of every size up to 6 (entries above the diagonal ignored, the
+    /// reciprocal diagonal returned), and fails on singular and indefinite
+    /// ones.
+    #[test]
+    fn cholesky_matches_the_textbook_order() {
+        let mut rng = Lcg(11);
+        for n in 1..=6 {
+            for trial in 0..50 {
+                // A = G Gᵀ + δ 1 with a spread of conditioning
+                let mut g = [[0.0; 6]; 6];
+                for row in g.iter_mut().take(n) {
+                    for x in row.iter_mut().take(n) {
+                        *x = rng.next();
+                    }
+                }
+                let delta = [1.0, 1e-3, 1e-6][trial % 3];
+                let mut a = [[0.0; 6]; 6];
+                for i in 0..n {
+                    for j in 0..n {
+                        a[i][j] = (0..n).map(|k| g[i][k] * g[j][k]).sum::<f64>() + if i == j { delta } else { 0.0 };
+                    }
+                }
+                let want = textbook_cholesky(&a, n).unwrap();
+                let mut got = a;
+                // garbage above the diagonal must not be read
+                for i in 0..n {
+                    for j in i + 1..n {
+                        got[i][j] = f64::NAN;
+                    }
+                }
+                let mut inv = [0.0; 6];
+                super::cholesky::<0, 6>(&mut got, &mut inv, n).unwrap();
+                // the textbook factor's own sensitivity: cond(A) ε
+                let tol = 1e-13 / delta;
+                for i in 0..n {
+                    assert_close_to(&got[i][..=i], &want[i][..=i], tol, &format!("n {n} trial {trial} row {i}"));
+                    let r = 1.0 / want[i][i];
+                    assert!((inv[i] - r).abs() <= tol * r, "n {n} trial {trial}: 1/l[{i}][{i}] {} vs {r}", inv[i]);
+                }
+            }
+        }
+        // singular (rank one) and indefinite matrices fail
+        let mut a = [[0.0; 3]; 3];
+        let u = [1.0, 2.0, -0.5];
+        for i in 0..3 {
+            for j in 0..3 {
+                a[i][j] = u[i] * u[j];
+            }
+        }
+        let mut inv = [0.0; 3];
+        assert!(super::cholesky::<3, 3>(&mut a.clone(), &mut inv, 3).is_err());
+        // pivots 2, 3/2, then −1 − 2/3
+        let mut a = [[2.0, 0.0, 0.0], [1.0, 2.0, 0.0], [0.0, 1.0, -1.0]];
+        assert!(super::cholesky::<3, 3>(&mut a, &mut inv, 3).is_err());
+        // and a positive definite one succeeds: 4 = 2², L = [2 0; 1 √2]
+        let mut a = [[4.0, 0.0], [2.0, 3.0]];
+        let mut inv = [0.0; 2];
+        super::cholesky::<2, 2>(&mut a, &mut inv, 2).unwrap();
+        assert_close_to(&[a[0][0], a[1][0], a[1][1], inv[1]], &[2.0, 1.0, 2f64.sqrt(), 0.5f64.sqrt()], 1e-15, "2×2");
     }
 
     /// The solve through the base equals the sparse factor and Delassus

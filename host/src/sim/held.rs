@@ -101,8 +101,11 @@ pub struct HeldContacts<const NV: usize> {
     pub lambda: [f64; NC],
     /// The prepared state `[q; v]` (normalized `q`), empty if none.
     key: Vec<f64>,
-    /// The modes and anchors the rows were built for.
-    key_modes: Vec<(ContactMode, [f64; 3])>,
+    /// The modes and anchors the rows were built for (two vectors: filling
+    /// one of `(mode, anchor)` pairs went through a stack copy whose loads
+    /// straddled its stores, a store-forwarding stall per foot).
+    key_modes: Vec<ContactMode>,
+    key_anchors: Vec<[f64; 3]>,
     /// The system through the floating base ([`BaseSchur`]), used when
     /// `use_schur` and its structure fits the prepared state (`schur_ready`);
     /// the sparse factor and the Delassus matrix otherwise.
@@ -161,6 +164,7 @@ impl<const NV: usize> HeldContacts<NV> {
             lambda: [0.0; NC],
             key: Vec::new(),
             key_modes: Vec::new(),
+            key_anchors: Vec::new(),
         }
     }
 
@@ -181,6 +185,7 @@ impl<const NV: usize> HeldContacts<NV> {
     pub fn invalidate(&mut self) {
         self.key.clear();
         self.key_modes.clear();
+        self.key_anchors.clear();
     }
 
     /// Whether the foot kinematics [`HeldContacts::kin`] are those of `(q, v)`
@@ -194,7 +199,8 @@ impl<const NV: usize> HeldContacts<NV> {
     pub fn prepared_for(&self, q: &[f64], v: &[f64], modes: &[ContactState]) -> bool {
         self.kinematics_for(q, v)
             && self.key_modes.len() == modes.len()
-            && self.key_modes.iter().zip(modes).all(|(a, m)| a.0 == m.mode && a.1 == m.anchor)
+            && self.key_anchors.len() == modes.len()
+            && self.key_modes.iter().zip(&self.key_anchors).zip(modes).all(|((k, a), m)| *k == m.mode && *a == m.anchor)
     }
 
     /// Evaluate and factor everything that does not depend on the torques at
@@ -241,7 +247,8 @@ impl<const NV: usize> HeldContacts<NV> {
         }
         self.key.extend_from_slice(q);
         self.key.extend_from_slice(v);
-        self.key_modes.extend(modes.iter().map(|m| (m.mode, m.anchor)));
+        self.key_modes.extend(modes.iter().map(|m| m.mode));
+        self.key_anchors.extend(modes.iter().map(|m| m.anchor));
         Ok(())
     }
 
