@@ -33,8 +33,8 @@ pub fn bryant_base_from_quaternion(q: &[f32; 7], v: &[f32; 6]) -> ([f32; 6], [f3
     let det = e.det();
     let rates = if det.abs() > 1e-9 {
         // Cramer's rule on E · rates = ω
-        let d = |a: Vec3<f32>, b: Vec3<f32>, c: Vec3<f32>| Mat3::from_cols(a, b, c).det() / det;
-        [d(w, c2, c3), d(c1, w, c3), d(c1, c2, w)]
+        let r = e.adjugate().mul_vec(w).scale(1.0 / det);
+        [r.x, r.y, r.z]
     } else {
         [0.0; 3]
     };

@@ -482,6 +482,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
 
     fn track<L: LinkPort>(&mut self, link: &L, m: &Measurement<NV>) -> Result<(), TransitionCause> {
         let n = self.nj;
+        let mut kinematics_done = false;
         let mut r = if self.mode == ControlMode::Hold {
             Reference::hold(&self.hold_q, n, &self.config.kp, &self.config.kd, self.hold_contacts)
         } else {
@@ -493,7 +494,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             self.approach_reference(&mut r);
             if self.approach.is_none() {
                 let feet = self.foot_frames.get(..self.nfeet).unwrap_or(&[]);
-                self.placement.apply(&self.model, &mut self.data, &self.config, feet, &m.q, &m.v, &mut r).map_err(|_| TransitionCause::Internal)?;
+                kinematics_done = self.placement.apply(&self.model, &mut self.data, &self.config, feet, &m.q, &m.v, &mut r).map_err(|_| TransitionCause::Internal)?;
             }
             r
         };
@@ -504,9 +505,11 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         let forces = match self.config.law {
             Law::PdFeedForward => {
                 pd_feed_forward(&r, m.joint_q(), m.joint_v(), &mut tau);
-                let nv = self.model.nv();
-                forward_kinematics(&self.model, &mut self.data, m.q.get(..nv).unwrap_or(&[]), Some(m.v.get(..nv).unwrap_or(&[])), None)
-                    .map_err(|_| TransitionCause::Internal)?;
+                if !kinematics_done {
+                    let nv = self.model.nv();
+                    forward_kinematics(&self.model, &mut self.data, m.q.get(..nv).unwrap_or(&[]), Some(m.v.get(..nv).unwrap_or(&[])), None)
+                        .map_err(|_| TransitionCause::Internal)?;
+                }
                 None
             }
             Law::ComputedTorque => Some(

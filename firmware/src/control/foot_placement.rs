@@ -97,7 +97,8 @@ impl FootPlacement {
     /// One control step: updates the offsets for the measured `q`, `v`
     /// (Bryant base, [`super::Measurement`]) and the table's reference `r`
     /// (its `contacts`: the planned ones), and adds them to `r.q`, `r.qd`.
-    /// Leaves `data` with the forward kinematics and joint jacobians at `q`.
+    /// Returns whether it ran (it is off when both its gains are zero); then
+    /// `data` holds the forward kinematics (with `v`) and joint jacobians at `q`.
     #[allow(clippy::too_many_arguments)]
     pub fn apply<const NB: usize, const NV: usize>(
         &mut self,
@@ -108,9 +109,9 @@ impl FootPlacement {
         q: &[f32; NV],
         v: &[f32; NV],
         r: &mut Reference,
-    ) -> Result<(), ModelError> {
+    ) -> Result<bool, ModelError> {
         if !(config.placement_gain > 0.0 || config.placement_level > 0.0) {
-            return Ok(());
+            return Ok(false);
         }
         let nv = model.nv();
         forward_kinematics(model, data, q.get(..nv).unwrap_or(&[]), Some(v.get(..nv).unwrap_or(&[])), None)?;
@@ -160,7 +161,7 @@ impl FootPlacement {
             }
             l.add(r, *o, (*o - before).scale(1.0 / dt));
         }
-        Ok(())
+        Ok(true)
     }
 }
 
@@ -208,13 +209,9 @@ impl Leg {
         if !(libm::fabsf(det) > 1e-6 * scale * libm::sqrtf(scale)) {
             return;
         }
-        let solve = |b: Vec3<f32>| {
-            let [c1, c2, c3] = self.cols;
-            let d = |x: Vec3<f32>, y: Vec3<f32>, z: Vec3<f32>| Mat3::from_cols(x, y, z).det() / det;
-            [d(b, c2, c3), d(c1, b, c3), d(c1, c2, b)]
-        };
-        let (x, xd) = (solve(dp), solve(dv));
-        for ((j, dq), dqd) in self.joints.iter().zip(x).zip(xd) {
+        let inv = m.adjugate().scale(1.0 / det);
+        let (x, xd) = (inv.mul_vec(dp), inv.mul_vec(dv));
+        for ((j, dq), dqd) in self.joints.iter().zip([x.x, x.y, x.z]).zip([xd.x, xd.y, xd.z]) {
             if let Some(o) = r.q.get_mut(*j) {
                 *o += dq;
             }

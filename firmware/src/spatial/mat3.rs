@@ -170,6 +170,14 @@ impl<T: Real> Mat3<T> {
         m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     }
+    /// The adjugate `adj(M) = det(M) M⁻¹`: with the columns `c₁, c₂, c₃`, its
+    /// rows are `c₂ × c₃`, `c₃ × c₁`, `c₁ × c₂` (Cramer's rule for all right
+    /// sides at once: `M x = b` is `x = adj(M) b / det(M)`).
+    #[inline]
+    pub fn adjugate(&self) -> Self {
+        let (a, b, c) = (self.col(0), self.col(1), self.col(2));
+        Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b)).transpose()
+    }
     /// The symmetric part `(S + Sᵀ)/2`.
     #[inline]
     pub fn symmetrize(&self) -> Self {

@@ -321,8 +321,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
                 m.mode = ContactMode::Stick;
             } else if m.in_contact() || new.contains(&i) {
-                let h = k.p[2] - self.plant.terrain.height(k.p[0], k.p[1]);
-                m.release(h, self.plant.cfg.release_depth());
+                m.release(self.plant.terrain.clearance(k.p), self.plant.cfg.release_depth());
             }
         }
         self.f0 = None;
@@ -361,8 +360,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
             }
             if let Some((i, _)) = worst {
-                let p = self.kin[i].p;
-                self.plant.modes[i].release(p[2] - self.plant.terrain.height(p[0], p[1]), self.plant.cfg.release_depth());
+                self.plant.modes[i].release(self.plant.terrain.clearance(self.kin[i].p), self.plant.cfg.release_depth());
                 self.events.push(EventRecord { t: self.t, foot: i, kind: EventKind::Liftoff });
                 continue;
             }
@@ -595,7 +593,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             if m.mode != ContactMode::Free || m.floor >= 0.0 {
                 continue;
             }
-            let h = k.p[2] - self.plant.terrain.height(k.p[0], k.p[1]);
+            let h = self.plant.terrain.clearance(k.p);
             m.floor = m.floor.max(h).min(0.0);
             if let Some(g) = self.g0.get_mut(2 * i) {
                 *g = touchdown_value(h, m.floor, &self.plant.cfg);
@@ -622,8 +620,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             match kind {
                 EventKind::Touchdown => touch.push(foot),
                 EventKind::Liftoff => {
-                    let p = self.kin[foot].p;
-                    self.plant.modes[foot].release(p[2] - self.plant.terrain.height(p[0], p[1]), self.plant.cfg.release_depth());
+                    self.plant.modes[foot].release(self.plant.terrain.clearance(self.kin[foot].p), self.plant.cfg.release_depth());
                 }
                 EventKind::Slip => {
                     let st = &self.plant.modes[foot];

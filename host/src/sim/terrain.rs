@@ -8,6 +8,11 @@
 pub trait Terrain {
     /// Ground height (m, world z) below the world point `(x, y)`.
     fn height(&self, x: f64, y: f64) -> f64;
+    /// Height of the world point `p` above the ground below it (m; negative
+    /// inside the ground).
+    fn clearance(&self, p: [f64; 3]) -> f64 {
+        p[2] - self.height(p[0], p[1])
+    }
     /// Upward unit normal of the ground at `(x, y)` (world axes).
     fn normal(&self, x: f64, y: f64) -> [f64; 3] {
         let e = 1e-6;
