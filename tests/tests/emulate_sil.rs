@@ -14,11 +14,9 @@ fn trot() -> GaitTable {
     GaitTable::load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/quadruped-trot.json")).expect("examples/quadruped-trot.json")
 }
 
-/// A standing table: four feet down, the torso bobbing 5 mm at the trot's
-/// period (0.5 s). The fault and protocol tests run on it: since the
-/// simulator releases feet that pull (the trot's swing feet used to stay
-/// glued to the ground), the constructed trot falls within a cycle under
-/// both laws, see `emulate_trot_20_cycles_pd_does_not_fall`.
+/// A standing table: four feet down, the torso bobbing 5 mm at a 0.5 s
+/// period. The fault and protocol tests run on it (they were written when
+/// every trot fell; the trot itself is `emulate_trot_20_cycles_…`).
 fn stand() -> GaitTable {
     trot_table(&TrotParams::standing(0.005, 0.5))
 }
@@ -58,34 +56,44 @@ fn emulate_standing_pose_is_held_for_1_5_s() {
     assert!(!r.fell && r.final_mode == "Hold" && r.final_height_m > 0.10, "{r:?}");
 }
 
-/// The trot's tracking bounds, for when the trot stays up (it does not yet,
-/// see the ignore reason): PD (kp = 6 N·m/rad) carries a feed-forward
+/// The trot's tracking bounds. PD (kp = 6 N·m/rad) carries a feed-forward
 /// mismatch of ~0.3 N·m on a knee with 0.05 rad of error, swing adds the lag
-/// of kd/kp ≈ 3 ms at the peak joint speed (~2.5 rad/s: ~0.01 rad). Bounds
-/// RMS 0.08 rad, max 0.2 rad. (The RMS 0.046 / max 0.11 rad once measured
-/// here were on glued swing feet, a simulator bug since fixed.)
+/// of kd/kp ≈ 3 ms at the peak joint speed (~2.5 rad/s: ~0.01 rad), and a
+/// swing foot that scuffs the ground is held back for a few steps: bounds
+/// RMS 0.08 rad, max 0.2 rad (measured: PD 0.061 / 0.173, computed torque
+/// 0.040 / 0.170).
 const RMS_BOUND: f64 = 0.08;
 const MAX_BOUND: f64 = 0.2;
 
+/// The constructed trot of `examples/quadruped-trot.json` (0.4 s period,
+/// 1 cm stride, 5 mm clearance), 20 cycles under each law from the same
+/// start: neither falls, both stay in Track within the bounds, and computed
+/// torque tracks better than PD. The robot walks forward, but far less than
+/// the plan (measured: 0.080 m with computed torque, 0.056 m with PD, of
+/// 0.40 m): the feet slip and scuff; the bound only asks for forward motion
+/// of at least 3 cm and not more than the plan.
 #[test]
-#[ignore = "the constructed trot falls within one cycle (tips about the support diagonal) since the simulator releases pulling feet: it needs balance control (issue 5)"]
-fn emulate_trot_20_cycles_pd_does_not_fall() {
+fn emulate_trot_20_cycles_neither_law_falls_and_ct_tracks_better() {
     let table = trot();
-    let opts = EmulateOptions { law: Law::PdFeedForward, cycles: 20, ..EmulateOptions::default() };
-    let r = run(Some(&table), &opts).unwrap();
-    show("trot PD", &r);
-    assert!(!r.fell, "{r:?}");
-    assert_eq!(r.final_mode, "Track");
-    assert!(r.cycles_completed >= 20, "{}", r.cycles_completed);
-    assert!(r.tracking_rms_all_rad < RMS_BOUND, "rms {}", r.tracking_rms_all_rad);
-    for (j, m) in r.tracking_max_rad.iter().enumerate() {
-        assert!(*m < MAX_BOUND, "joint {j}: max {m}");
+    let run_law = |law| run(Some(&table), &EmulateOptions { law, cycles: 20, ..EmulateOptions::default() }).unwrap();
+    let (pd, ct) = (run_law(Law::PdFeedForward), run_law(Law::ComputedTorque));
+    show("trot PD", &pd);
+    show("trot CT", &ct);
+    for r in [&pd, &ct] {
+        assert!(!r.fell, "{r:?}");
+        assert_eq!(r.final_mode, "Track", "{:?}", r.transitions);
+        assert!(r.cycles_completed >= 20, "{}", r.cycles_completed);
+        assert!(r.tracking_rms_all_rad < RMS_BOUND, "rms {}", r.tracking_rms_all_rad);
+        for (j, m) in r.tracking_max_rad.iter().enumerate() {
+            assert!(*m < MAX_BOUND, "joint {j}: max {m}");
+        }
+        // the table plans 1 cm of stance-foot travel per stance, two
+        // stances per cycle: 0.4 m in 20 cycles
+        assert!(r.planned_distance_m > 0.35 && r.planned_distance_m < 0.45, "{}", r.planned_distance_m);
+        assert!(r.distance_m > 0.03 && r.distance_m < r.planned_distance_m, "{}", r.distance_m);
+        assert!(r.min_s_h.is_some());
     }
-    // the table plans 2 cm of stance-foot travel per stance, two stances per
-    // cycle: 0.8 m in 20 cycles
-    assert!(r.planned_distance_m > 0.7 && r.planned_distance_m < 0.9, "{}", r.planned_distance_m);
-    assert!(r.distance_m > -0.02 && r.distance_m < 1.5 * r.planned_distance_m, "{}", r.distance_m);
-    assert!(r.min_s_h.is_some());
+    assert!(ct.tracking_rms_all_rad < pd.tracking_rms_all_rad, "rms: ct {} pd {}", ct.tracking_rms_all_rad, pd.tracking_rms_all_rad);
 }
 
 #[test]
@@ -251,7 +259,7 @@ fn emulate_tune() {
             "mc" => opts.measured_contacts = x != 0.0,
             "stand" => p.stand = x != 0.0,
             "bob" => p.bob = x,
-            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" => {}
+            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" | "wait" | "reach" | "reachmax" => {}
             _ => panic!("{k}"),
         }
     }
@@ -273,6 +281,9 @@ fn emulate_tune() {
                 "bkd" => c.base_kd = x,
                 "ctkp" => c.ct_kp = x,
                 "ctkd" => c.ct_kd = x,
+                "wait" => c.touchdown_wait_s = x,
+                "reach" => c.reach_speed = x,
+                "reachmax" => c.reach_max = x,
                 _ => {}
             }
         }

@@ -73,6 +73,15 @@ pub struct ControlConfig {
     /// and pitch (dimensionless, 0: off, 1: full; see
     /// [`super::foot_placement`]).
     pub placement_level: f32,
+    /// A liftoff waits for the touchdowns ([`super::touchdown`]): the longest
+    /// the gait clock holds for a planned touchdown that has not happened, s
+    /// (0, the default: never; needs contact sensing in the measurement; see
+    /// the module for what 0.1 s did in the emulator).
+    pub touchdown_wait_s: f32,
+    /// While the clock holds, the late feet reach down at this speed, m/s …
+    pub reach_speed: f32,
+    /// … to at most this far below their planned path, m.
+    pub reach_max: f32,
     /// Damping mode: `τ = −d q̇`, N·m·s/rad.
     pub damping: f32,
     /// Actuator characteristic lines (eq. 9), per actuated joint.
@@ -151,6 +160,9 @@ impl ControlConfig {
             placement_max: 0.03,
             placement_speed: 0.1,
             placement_level: 0.0,
+            touchdown_wait_s: 0.0,
+            reach_speed: 0.05,
+            reach_max: 0.015,
             damping: DEFAULT_KD,
             actuators,
             tilt_max: 0.7,

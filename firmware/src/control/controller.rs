@@ -5,6 +5,7 @@ use super::computed_torque::{computed_torque, contact_points};
 use super::config::{joint_limits, ControlConfig, Law};
 use super::contact_forces::{ContactForces, FootPoint};
 use super::foot_placement::FootPlacement;
+use super::touchdown::TouchdownWait;
 use super::interpolate::Interpolator;
 use super::limits::clamp_torques;
 use super::measurement::Measurement;
@@ -160,6 +161,11 @@ pub struct Controller<const NB: usize, const NV: usize> {
     approach: Option<Approach>,
     fall: FallDetector,
     placement: FootPlacement,
+    /// A liftoff waits for the touchdowns ([`super::touchdown`]).
+    touchdown: TouchdownWait,
+    /// The table's contacts at the current phase (before the measured ones
+    /// replace them in the reference).
+    planned: u8,
     bad_steps: u16,
     /// Consecutive steps with a joint beyond its overspeed bound.
     overspeed_steps: u16,
@@ -212,6 +218,8 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
             approach: None,
             fall: FallDetector::default(),
             placement: FootPlacement::default(),
+            touchdown: TouchdownWait::default(),
+            planned: 0,
             bad_steps: 0,
             overspeed_steps: 0,
             out: StepOutput::new(nj),
@@ -288,12 +296,14 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 self.hold_contacts = m.contacts.unwrap_or(self.all_feet());
                 self.fall.reset();
                 self.placement.reset();
+                self.touchdown.reset();
             }
             ControlMode::Track => {
                 self.clock.reset();
                 self.interp.reset();
                 self.fall.reset();
                 self.placement.reset();
+                self.touchdown.reset();
                 self.approach_pending = t.from == ControlMode::Hold && (self.config.approach_speed > 0.0 || self.config.spin_up_s > 0.0);
                 self.approach = None;
             }
@@ -386,7 +396,11 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         let approaching = self.mode == ControlMode::Track && self.approach.is_some();
         if self.mode == ControlMode::Track {
             let (period, repeats) = link.active_table().map_or((0.0, false), |t| (t.header.period, t.header.repeats));
-            let dt_us = self.advance_approach();
+            let mut dt_us = self.advance_approach();
+            if let (false, Some(t)) = (approaching, link.active_table()) {
+                let next = self.interp.contacts_at(t, self.clock.phase() + dt_us as f32 * 1.0e-6);
+                dt_us = self.touchdown.decide(&self.config, self.planned, next, m.contacts, dt_us);
+            }
             match self.clock.advance(dt_us, period, repeats) {
                 Advance::Within => {}
                 Advance::Wrapped => self.at_boundary = true,
@@ -492,9 +506,16 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                 return Err(TransitionCause::Internal);
             }
             self.approach_reference(&mut r);
+            self.planned = r.contacts;
             if self.approach.is_none() {
+                if self.touchdown.holding() {
+                    // the plan stands still in time
+                    r.qd = [0.0; MAX_JOINTS];
+                    r.qdd = [0.0; MAX_JOINTS];
+                }
                 let feet = self.foot_frames.get(..self.nfeet).unwrap_or(&[]);
-                kinematics_done = self.placement.apply(&self.model, &mut self.data, &self.config, feet, &m.q, &m.v, &mut r).map_err(|_| TransitionCause::Internal)?;
+                let reach = self.touchdown.reaching();
+                kinematics_done = self.placement.apply(&self.model, &mut self.data, &self.config, feet, &m.q, &m.v, &mut r, reach).map_err(|_| TransitionCause::Internal)?;
             }
             r
         };

@@ -62,6 +62,10 @@ use crate::model::{Data, Model, ModelError};
 use crate::spatial::{Mat3, Vec3};
 use strider_shared::MAX_FEET;
 
+/// An offset this close to its target (m) is at it: the lags end, and with
+/// no offset left the placement stops running.
+const SNAP: f32 = 1.0e-6;
+
 /// The placement offsets of the feet (world axes, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FootPlacement {
@@ -97,8 +101,11 @@ impl FootPlacement {
     /// One control step: updates the offsets for the measured `q`, `v`
     /// (Bryant base, [`super::Measurement`]) and the table's reference `r`
     /// (its `contacts`: the planned ones), and adds them to `r.q`, `r.qd`.
-    /// Returns whether it ran (it is off when both its gains are zero); then
-    /// `data` holds the forward kinematics (with `v`) and joint jacobians at `q`.
+    /// The feet of `reach` (bit `i`: foot `i`; [`super::touchdown`]) move
+    /// down at `reach_speed`, to `reach_max`, instead. Returns whether it
+    /// ran (it is off when both its gains are zero, nothing reaches and no
+    /// offset is left); then `data` holds the forward kinematics (with `v`)
+    /// and joint jacobians at `q`.
     #[allow(clippy::too_many_arguments)]
     pub fn apply<const NB: usize, const NV: usize>(
         &mut self,
@@ -109,8 +116,10 @@ impl FootPlacement {
         q: &[f32; NV],
         v: &[f32; NV],
         r: &mut Reference,
+        reach: u8,
     ) -> Result<bool, ModelError> {
-        if !(config.placement_gain > 0.0 || config.placement_level > 0.0) {
+        let left = self.offset.iter().any(|o| o.norm() > 0.0);
+        if !(config.placement_gain > 0.0 || config.placement_level > 0.0 || reach != 0 || left) {
             return Ok(false);
         }
         let nv = model.nv();
@@ -144,7 +153,10 @@ impl FootPlacement {
         for (k, (o, leg)) in self.offset.iter_mut().zip(legs.iter()).enumerate().take(foot_frames.len()) {
             let Some(l) = leg else { continue };
             let before = *o;
-            if r.contacts & (1 << k) == 0 {
+            if reach & (1 << k) != 0 {
+                // a late touchdown: straight down, to `reach_max`
+                o.z = (o.z - config.reach_speed.max(0.0) * dt).max(-config.reach_max.max(0.0));
+            } else if r.contacts & (1 << k) == 0 {
                 // swing: towards the placement step and the levelled height,
                 // at most `placement_speed`
                 let target = step - tilt.cross(l.foot - base);
@@ -153,11 +165,12 @@ impl FootPlacement {
                 if n > max_move && n > 0.0 {
                     d = d.scale(max_move / n);
                 }
-                *o += d;
+                *o = if (target - *o).norm() < SNAP { target } else { *o + d };
             } else {
-                // stance: the landing point stays; the levelling height
-                // fades, so the leg's own angles right the torso again
-                o.z -= o.z * (dt / lag).min(1.0);
+                // stance: the landing point stays; the levelling (or
+                // reaching) height fades, so the leg's own angles right the
+                // torso again
+                o.z = if libm::fabsf(o.z) < SNAP { 0.0 } else { o.z - o.z * (dt / lag).min(1.0) };
             }
             l.add(r, *o, (*o - before).scale(1.0 / dt));
         }

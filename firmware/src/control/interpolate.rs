@@ -123,6 +123,28 @@ impl Interpolator {
         true
     }
 
+    /// The contact flags of `table` at `phase` (s; a repeating table's
+    /// phase beyond its period wraps): those of the last sample at or
+    /// before it, as [`Self::sample`] holds them; 0 for an empty table.
+    /// The scan starts at the remembered segment, so looking one step
+    /// ahead of the last [`Self::sample`] costs O(1).
+    pub fn contacts_at(&self, table: &GaitTable, phase: f32) -> u8 {
+        let samples = &table.samples;
+        let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+            return 0;
+        };
+        let period = table.header.period;
+        let phase = if table.header.repeats && period > 0.0 && phase >= period { phase - period } else { phase };
+        if phase < first.t {
+            return if table.header.repeats { last.contacts } else { first.contacts };
+        }
+        let start = match samples.get(self.cursor) {
+            Some(s) if s.t <= phase => self.cursor,
+            _ => 0,
+        };
+        samples.iter().skip(start).take_while(|s| s.t <= phase).last().map_or(first.contacts, |s| s.contacts)
+    }
+
     /// Index `k` with `t_k <= phase < t_{k+1}` (`t_0 <= phase < t_last` holds).
     fn find(&mut self, samples: &[Sample], phase: f32) -> usize {
         let start = match samples.get(self.cursor) {

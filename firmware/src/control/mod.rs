@@ -71,6 +71,7 @@ pub mod reference;
 pub mod robot_bus;
 pub mod stability;
 pub mod telemetry;
+pub mod touchdown;
 
 pub use config::{ControlConfig, Law};
 pub use controller::{ControlError, ControlStats, Controller, StepOutput};

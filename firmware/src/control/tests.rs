@@ -294,7 +294,7 @@ fn foot_placement_moves_swing_feet_by_the_velocity_error_and_levels_them() {
     let mut r = plan();
     for _ in 0..200 {
         r = plan();
-        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &q, &v, &mut r).unwrap();
+        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &q, &v, &mut r, 0).unwrap();
     }
     let mut moved = q;
     moved[6..].copy_from_slice(&r.q[..12]);
@@ -317,7 +317,7 @@ fn foot_placement_moves_swing_feet_by_the_velocity_error_and_levels_them() {
     let v = [0.0f32; quadruped::NV];
     for _ in 0..200 {
         r = plan();
-        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &rolled, &v, &mut r).unwrap();
+        p.apply(&model, &mut data, &c, &quadruped::FOOT_FRAMES, &rolled, &v, &mut r, 0).unwrap();
     }
     let mut levelled = rolled;
     levelled[6..].copy_from_slice(&r.q[..12]);

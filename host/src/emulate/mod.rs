@@ -588,6 +588,7 @@ impl<F: Firmware> Device<F> {
             let c: String = self.sim.contacts().iter().map(|c| match c.mode { crate::sim::ContactMode::Free => '-', crate::sim::ContactMode::Stick => 'S', _ => '~' }).collect();
             let (planned, phase) = out.trace.unwrap_or((0, f32::NAN));
             let fz: Vec<String> = self.sim.contacts().iter().map(|c| format!("{:.2}", c.force[2])).collect();
+            let pz: Vec<String> = self.sim.contacts().iter().map(|c| format!("{:.1}", c.position[2] * 1e3)).collect();
             let q = self.sim.q();
             let mut qb = [0.0f32; 7];
             for (o, x) in qb.iter_mut().zip(q.iter()) {
@@ -597,7 +598,7 @@ impl<F: Firmware> Device<F> {
             let _ = bv;
             let vj = self.sim.v().iter().skip(6).enumerate().fold((0.0f64, 0usize), |a, (j, b)| if b.abs() > a.0 { (b.abs(), j) } else { a });
             eprintln!(
-                "t {t_s:.3} x {:.4} y {:.4} z {:.4} roll {:.3} pitch {:.3} w [{:.3} {:.3} {:.3}] |qd|max {:.2} (joint {}) contacts {c} planned {planned:04b} phase {phase:.3} fz [{}] tau {:?}",
+                "t {t_s:.3} x {:.4} y {:.4} z {:.4} roll {:.3} pitch {:.3} w [{:.3} {:.3} {:.3}] |qd|max {:.2} (joint {}) contacts {c} planned {planned:04b} phase {phase:.3} fz [{}] foot z mm [{}] tau {:?}",
                 q[0],
                 q[1],
                 q[2],
@@ -609,6 +610,7 @@ impl<F: Firmware> Device<F> {
                 vj.0,
                 vj.1,
                 fz.join(" "),
+                pz.join(" "),
                 out.tau.map(|t| (t * 1e3).round() / 1e3)
             );
         }

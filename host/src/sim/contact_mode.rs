@@ -47,11 +47,19 @@ pub struct ContactState {
     /// Unit sliding direction (world, tangent to the ground) while slipping.
     pub slide_dir: [f64; 3],
     /// While free: the height above the ground (m, ≤ 0) at which the foot
-    /// touches down. 0, unless the foot was released inside the ground (a
-    /// held foot sits below it by the integration error): then the lowest
-    /// of 0 and the highest height it has reached since, so that a foot
-    /// released at −1 µm and pushed further in still touches down instead
-    /// of passing through the ground.
+    /// touches down. 0 after a release above the ground. A point foot
+    /// released inside it (a held foot sits below the ground by the
+    /// integration error) touches down once it is `min_depth`
+    /// ([`Self::release`]) below the highest height it has reached since,
+    /// and at the latest at the ground: the floor follows the foot up at
+    /// that distance until it is 0 (the simulator's `raise_floors`). So a
+    /// foot released at −5 nm and pushed further in touches down instead of
+    /// passing through the ground. A flat foot released within `min_depth`
+    /// keeps the plain touchdown function (floor 0), and deeper touches
+    /// down at the highest height it reaches: the planar biped's redundant
+    /// flat feet in double support (dependent contact rows, which the
+    /// continuous solve does not take) would otherwise touch down every few
+    /// nanometres and make the contact set singular.
     pub floor: f64,
 }
 
@@ -68,16 +76,24 @@ impl ContactState {
             floor: 0.0,
         }
     }
-    /// The foot leaves the ground at height `h` above it (m): free, touching
-    /// down again at `h` if it is deeper than `min_depth` (m) inside the
-    /// ground, else at the ground ([`ContactState::floor`]). A release within
-    /// `min_depth` keeps the plain touchdown function: the planar biped's
-    /// redundant flat feet in double support (dependent contact rows, which
-    /// the continuous solve does not take) would otherwise touch down and be
-    /// released again every few nanometres.
-    pub fn release(&mut self, h: f64, min_depth: f64) {
+    /// The foot (of kind `kind`) leaves the ground at height `h` above it
+    /// (m): free, touching down again at the ground, or below it if it was
+    /// released inside the ground ([`ContactState::floor`]).
+    ///
+    /// A point foot released between `−min_depth` and `−ε` (ε the contact
+    /// tolerance) used to keep the plain touchdown function `h + ε` too,
+    /// which then started at or below zero and never crossed it: the foot
+    /// passed through the ground. Measured in the emulator: a trot's swing
+    /// foot released so sank to −31 mm in 0.3 s while the torso tipped
+    /// onto it, and every constructed trot fell within one or two cycles.
+    pub fn release(&mut self, h: f64, min_depth: f64, kind: ContactKind) {
         self.mode = ContactMode::Free;
-        self.floor = if h.is_finite() && h < -min_depth { h } else { 0.0 };
+        let inside = h.is_finite() && h < 0.0;
+        self.floor = match kind {
+            ContactKind::Point if inside => h - min_depth.max(0.0),
+            ContactKind::Flat if inside && h < -min_depth => h,
+            _ => 0.0,
+        };
     }
 
     /// Whether the foot is on the ground (sticking or sliding).
@@ -108,4 +124,37 @@ pub struct EventRecord {
     pub foot: usize,
     /// What happened.
     pub kind: EventKind,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::events::touchdown_value;
+    use crate::sim::SimConfig;
+
+    /// A point foot released a few nanometres inside the ground (between
+    /// the release depth and the contact tolerance) must still touch down
+    /// when pushed in: its touchdown function starts positive and crosses
+    /// zero. (The plain function `h + ε` started negative there and never
+    /// crossed: the foot passed through the ground.)
+    #[test]
+    fn a_point_foot_released_just_inside_the_ground_touches_down_when_pushed_in() {
+        let cfg = SimConfig::default();
+        let (depth, eps) = (cfg.release_depth(), cfg.contact_tolerance);
+        for h in [-0.5 * eps, -2.0 * eps, -0.5 * depth, -depth, -5.0 * depth] {
+            let mut c = ContactState::free();
+            c.release(h, depth, ContactKind::Point);
+            assert!(touchdown_value(h, c.floor, &cfg) > 0.0, "released at {h}: starts at or below zero");
+            assert!(touchdown_value(h - 2.0 * depth, c.floor, &cfg) <= 0.0, "released at {h}: pushed 2 depths in, no touchdown");
+        }
+        // above the ground: the plain function, touching down at the ground
+        let mut c = ContactState::free();
+        c.release(1e-6, depth, ContactKind::Point);
+        assert_eq!(c.floor, 0.0);
+        // a flat foot within the release depth keeps the plain function
+        c.release(-0.5 * depth, depth, ContactKind::Flat);
+        assert_eq!(c.floor, 0.0);
+        c.release(-5.0 * depth, depth, ContactKind::Flat);
+        assert_eq!(c.floor, -5.0 * depth);
+    }
 }

@@ -321,7 +321,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
                 m.mode = ContactMode::Stick;
             } else if m.in_contact() || new.contains(&i) {
-                m.release(self.plant.terrain.clearance(k.p), self.plant.cfg.release_depth());
+                m.release(self.plant.terrain.clearance(k.p), self.plant.cfg.release_depth(), self.plant.feet[i].kind);
             }
         }
         self.f0 = None;
@@ -360,7 +360,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
             }
             if let Some((i, _)) = worst {
-                self.plant.modes[i].release(self.plant.terrain.clearance(self.kin[i].p), self.plant.cfg.release_depth());
+                self.plant.modes[i].release(self.plant.terrain.clearance(self.kin[i].p), self.plant.cfg.release_depth(), self.plant.feet[i].kind);
                 self.events.push(EventRecord { t: self.t, foot: i, kind: EventKind::Liftoff });
                 continue;
             }
@@ -585,16 +585,19 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         }
     }
 
-    /// A free foot released inside the ground touches down at the highest
-    /// height it has reached since, up to the ground itself
-    /// ([`ContactState::floor`]); the kept touchdown values follow.
+    /// A free foot released inside the ground touches down `release_depth`
+    /// (a point foot; a flat foot: at) below the highest height it has
+    /// reached since, up to the ground itself ([`ContactState::floor`]);
+    /// the kept touchdown values follow.
     fn raise_floors(&mut self) {
-        for (i, (m, k)) in self.plant.modes.iter_mut().zip(&self.kin).enumerate() {
+        let depth = self.plant.cfg.release_depth();
+        for (i, ((m, k), foot)) in self.plant.modes.iter_mut().zip(&self.kin).zip(&self.plant.feet).enumerate() {
             if m.mode != ContactMode::Free || m.floor >= 0.0 {
                 continue;
             }
             let h = self.plant.terrain.clearance(k.p);
-            m.floor = m.floor.max(h).min(0.0);
+            let margin = if foot.kind == ContactKind::Point { depth } else { 0.0 };
+            m.floor = m.floor.max(h - margin).min(0.0);
             if let Some(g) = self.g0.get_mut(2 * i) {
                 *g = touchdown_value(h, m.floor, &self.plant.cfg);
             }
@@ -620,7 +623,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             match kind {
                 EventKind::Touchdown => touch.push(foot),
                 EventKind::Liftoff => {
-                    self.plant.modes[foot].release(self.plant.terrain.clearance(self.kin[foot].p), self.plant.cfg.release_depth());
+                    self.plant.modes[foot].release(self.plant.terrain.clearance(self.kin[foot].p), self.plant.cfg.release_depth(), self.plant.feet[foot].kind);
                 }
                 EventKind::Slip => {
                     let st = &self.plant.modes[foot];
