@@ -1,7 +1,6 @@
 //! Processor in the loop: the board firmware in `qemu-system-arm -machine
-//! mps2-an500` tracks a gait table (the standing one: the shipped trot falls
-//! in the simulator, issue 5) in lock-step with the simulator, and ends where
-//! software in the loop ends.
+//! mps2-an500` tracks the constructed trot in lock-step with the simulator,
+//! and ends where software in the loop ends.
 //!
 //! Why the tolerance is tight: the board runs the same controller source as
 //! software in the loop, in f32 on both sides, with the same libm (the
@@ -76,19 +75,17 @@ fn compare(sil: &EmulateReport, pil: &EmulateReport) {
     assert_eq!((sil.missed_transitions, pil.missed_transitions), (0, 0));
 }
 
-/// A gait table for five cycles (2.5 s of control time) with computed
-/// torque, the board in QEMU: not fallen, the same run as software in the
-/// loop, and the board's instructions per control step. The table is the
-/// standing one of `emulate_sil` (four feet down, the torso bobbing 5 mm):
-/// the constructed trot falls within a cycle in the simulator since it
-/// releases feet that pull (issue 5).
+/// The constructed trot (`examples/quadruped-trot.json`, 0.4 s period) for
+/// five cycles (2 s of control time) with computed torque, the board in
+/// QEMU: not fallen, the same run as software in the loop, and the board's
+/// instructions per control step.
 #[test]
-fn pil_table_5_cycles_in_qemu_matches_sil() {
+fn pil_trot_5_cycles_in_qemu_matches_sil() {
     let elf = match board() {
         Ok(e) => e,
         Err(msg) => return skip_or_fail(msg),
     };
-    let table = trot_table(&TrotParams::standing(0.005, 0.5));
+    let table = trot_table(&TrotParams::default());
     let opts = EmulateOptions { cycles: 5, watchdog: pil::BOARD_WATCHDOG, ..EmulateOptions::default() };
     let sil = run(Some(&table), &opts).unwrap();
     let mut o = PilOptions::new(elf);
@@ -154,11 +151,9 @@ fn pil_cli_runs_one_cycle() {
         Ok(e) => e,
         Err(msg) => return skip_or_fail(msg),
     };
-    // the standing table (the trot falls, see above), as a file for the CLI
-    let gait = std::env::temp_dir().join(format!("strider-pil-stand-{}.json", std::process::id()));
-    std::fs::write(&gait, serde_json::to_string(&trot_table(&TrotParams::standing(0.005, 0.5))).unwrap()).unwrap();
+    // the shipped trot, as anyone would run it
     let a = EmulateArgs {
-        gait: gait.clone(),
+        gait: root().join("examples/quadruped-trot.json"),
         cycles: 1,
         loss: 0.0,
         corrupt: 0.0,
@@ -176,6 +171,5 @@ fn pil_cli_runs_one_cycle() {
         json: false,
     };
     let code = cli(a);
-    let _ = std::fs::remove_file(&gait);
     assert_eq!(code.unwrap(), 0, "exit code 0: not fallen");
 }
