@@ -60,17 +60,16 @@ fn emulate_standing_pose_is_held_for_1_5_s() {
 /// mismatch of ~0.3 N·m on a knee with 0.05 rad of error, swing adds the lag
 /// of kd/kp ≈ 3 ms at the peak joint speed (~2.5 rad/s: ~0.01 rad), and a
 /// swing foot that scuffs the ground is held back for a few steps: bounds
-/// RMS 0.08 rad, max 0.2 rad (measured: PD 0.061 / 0.173, computed torque
-/// 0.040 / 0.170).
+/// RMS 0.08 rad, max 0.2 rad (measured on the shipped trot: see the test).
 const RMS_BOUND: f64 = 0.08;
 const MAX_BOUND: f64 = 0.2;
 
-/// The constructed trot of `examples/quadruped-trot.json` (0.4 s period,
-/// 1 cm stride, 5 mm clearance), 20 cycles under each law from the same
+/// The constructed trot of `examples/quadruped-trot.json` (0.42 s period,
+/// 8 mm stride, 4.5 mm clearance), 20 cycles under each law from the same
 /// start: neither falls, both stay in Track within the bounds, and computed
-/// torque tracks better than PD. The robot walks forward, but far less than
-/// the plan (measured: 0.080 m with computed torque, 0.056 m with PD, of
-/// 0.40 m): the feet slip and scuff; the bound only asks for forward motion
+/// torque tracks better than PD. The robot walks forward, but less than the
+/// plan (measured: 0.130 m with computed torque, 0.074 m with PD, of
+/// 0.32 m): the feet slip and scuff; the bound only asks for forward motion
 /// of at least 3 cm and not more than the plan.
 #[test]
 fn emulate_trot_20_cycles_neither_law_falls_and_ct_tracks_better() {
@@ -87,9 +86,9 @@ fn emulate_trot_20_cycles_neither_law_falls_and_ct_tracks_better() {
         for (j, m) in r.tracking_max_rad.iter().enumerate() {
             assert!(*m < MAX_BOUND, "joint {j}: max {m}");
         }
-        // the table plans 1 cm of stance-foot travel per stance, two
-        // stances per cycle: 0.4 m in 20 cycles
-        assert!(r.planned_distance_m > 0.35 && r.planned_distance_m < 0.45, "{}", r.planned_distance_m);
+        // the table plans 8 mm of stance-foot travel per stance, two
+        // stances per cycle: 0.32 m in 20 cycles
+        assert!(r.planned_distance_m > 0.28 && r.planned_distance_m < 0.36, "{}", r.planned_distance_m);
         assert!(r.distance_m > 0.03 && r.distance_m < r.planned_distance_m, "{}", r.distance_m);
         assert!(r.min_s_h.is_some());
     }
@@ -259,7 +258,7 @@ fn emulate_tune() {
             "mc" => opts.measured_contacts = x != 0.0,
             "stand" => p.stand = x != 0.0,
             "bob" => p.bob = x,
-            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" | "wait" | "reach" | "reachmax" => {}
+            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" | "wait" | "reach" | "reachmax" | "osteps" | "ofactor" => {}
             _ => panic!("{k}"),
         }
     }
@@ -284,6 +283,8 @@ fn emulate_tune() {
                 "wait" => c.touchdown_wait_s = x,
                 "reach" => c.reach_speed = x,
                 "reachmax" => c.reach_max = x,
+                "osteps" => c.overspeed_steps = x as u16,
+                "ofactor" => c.overspeed_factor = x,
                 _ => {}
             }
         }

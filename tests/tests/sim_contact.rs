@@ -211,7 +211,10 @@ fn a_foot_released_inside_the_ground_touches_down_again() {
     q0[2] -= depth;
     let feet: Vec<(&str, strider_firmware::dynamics::ContactKind)> =
         quadruped::FEET.iter().map(|f| (*f, strider_firmware::dynamics::ContactKind::Point)).collect();
-    let mut sim: Simulator<24, 32> = Simulator::new(m.clone(), &feet, SimConfig::rk4(1e-3)).unwrap();
+    // every touchdown an impact (the default takes touchdowns slower than
+    // 1 mm/s without one, and this one is at 10 µm/s)
+    let cfg = SimConfig { impact_velocity: 0.0, ..SimConfig::rk4(1e-3) };
+    let mut sim: Simulator<24, 32> = Simulator::new(m.clone(), &feet, cfg).unwrap();
     sim.set_controller(PdHold::new(&m, &q0, 2.0, 0.05));
     // the feet 50 nm inside the ground, the robot rising at 10 µm/s: the
     // impact releases every foot (its impulse would pull), gravity turns the

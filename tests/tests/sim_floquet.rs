@@ -169,3 +169,51 @@ fn solo12_flight_sensitivity_fd_matches_variational_with_quaternion_base() {
     eprintln!("solo12 flight: |Φ| {:.3e} |FD − variational| {diff:.3e}", var.amax());
     assert!(diff < 1e-5 * var.amax(), "FD and variational sensitivity differ by {diff:e}");
 }
+
+/// A gait that starts with feet on the ground: the built-in quadruped held
+/// standing on its four point feet by a PD hold, one cycle of 0.2 s. Plain
+/// finite differences fail (a perturbation puts a stance foot 1e-6 m into
+/// the ground, which `set_state` refuses); through `onto_ground` every
+/// perturbed state respects the contacts. The standing hold is a stable
+/// equilibrium with neutral directions (the stuck feet can stand anywhere),
+/// and the standing configuration is not exactly its rest state (the torso
+/// is still settling by ~0.5 mm in the cycle): no multiplier more than 1 %
+/// above 1 (measured 1.0046), and the 8 directions the projection removes
+/// (four foot heights, four normal velocities) give at least 8 multipliers
+/// near zero (measured 14 below 1e-4).
+#[test]
+fn standing_quadruped_monodromy_through_the_contact_projection() {
+    use strider_host::robots::quadruped;
+    let m = quadruped::quadruped_quaternion().unwrap();
+    let q0 = quadruped::standing_configuration_quaternion().to_vec();
+    let v0 = vec![0.0; m.nv()];
+    let pd = PdHold::new(&m, &q0, 6.0, 0.05);
+    let mut sim = Simulator::new(m.clone(), &point_feet(&quadruped::FEET), SimConfig::rk4(1e-3)).unwrap();
+    sim.set_controller(pd);
+    let period = 0.2;
+    let plain = monodromy_fd(&m, |q, v| sim.cycle_map(q, v, 0.0, period), &q0, &v0, 1e-6);
+    assert!(matches!(plain, Err(SimError::InitialPenetration { .. })), "{plain:?}");
+    let feet = sim.feet_on_ground(&q0).unwrap();
+    assert_eq!(feet, vec![0, 1, 2, 3]);
+    // the projection keeps a state that already respects the contacts
+    let (qp, vp) = sim.onto_ground(&feet, &q0, &v0).unwrap();
+    let moved = qp.iter().zip(&q0).chain(vp.iter().zip(&v0)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(moved < 1e-12, "{moved}");
+    let phi = monodromy_fd(
+        &m,
+        |q, v| {
+            let (q, v) = sim.onto_ground(&feet, q, v)?;
+            sim.cycle_map(&q, &v, 0.0, period)
+        },
+        &q0,
+        &v0,
+        1e-6,
+    )
+    .unwrap();
+    let mu = floquet_multipliers(&phi);
+    let largest = max_floquet_multiplier(&phi);
+    let near_zero = mu.iter().filter(|z| z.norm() < 1e-4).count();
+    eprintln!("standing quadruped: largest |μ| {largest:.6}, {near_zero} of {} below 1e-4: {:?}", mu.len(), mu.iter().map(|z| z.norm()).collect::<Vec<_>>());
+    assert!(largest < 1.01, "{largest}");
+    assert!(near_zero >= 8, "{near_zero}");
+}

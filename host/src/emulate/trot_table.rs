@@ -82,22 +82,22 @@ impl TrotParams {
     }
 }
 
-/// The example trot: 0.4 s period, 1 cm stride, 5 mm clearance, duty 0.5.
-/// Chosen by measurement (`emulate_tune` in `tests/tests/emulate_sil.rs`,
-/// 20 cycles, both laws) among 0.3–0.5 s periods, 4–6 mm clearances and
-/// 0.8–2 cm strides after the simulator's touchdown fix: it is the one of
-/// those on which both laws trot 20 cycles without falling and computed
-/// torque tracks better than PD. Its neighbours are not all as kind (0.38
-/// or 0.42 s, or 5.5 mm, and computed torque ends in the overspeed check
-/// within 1–3 s), so it is a working point, not a robust gait.
+/// The example trot: 0.42 s period, 8 mm stride, 4.5 mm clearance, duty
+/// 0.5. Chosen by measurement (`emulate_tune` in
+/// `tests/tests/emulate_sil.rs`, 20 cycles, both laws) among 45 tables
+/// (periods 0.30–0.46 s, clearances 4–5 mm, strides 8–10 mm; see
+/// BENCHMARKS.md, "Emulator"): computed torque trotted 20 cycles on 22 of
+/// them, PD on 22, both on 14, and this is one of the two on which both do
+/// and computed torque tracks better. The outcome flips between
+/// neighbouring tables, so it is a working point, not a robust gait.
 impl Default for TrotParams {
     fn default() -> Self {
         TrotParams {
-            period: 0.4,
+            period: 0.42,
             samples: 50,
-            stride: 0.01,
+            stride: 0.008,
             duty: 0.5,
-            clearance: 0.005,
+            clearance: 0.0045,
             height: STANDING_HEIGHT,
             foot_x: 0.0,
             feed_forward: true,
@@ -241,7 +241,7 @@ pub fn trot_table(p: &TrotParams) -> GaitTable {
 /// The note written into the example file's `generator` field (ignored by the loader).
 pub const GENERATOR_NOTE: &str = "constructed by strider_host::emulate::trot_table::trot_table(&TrotParams::default()) \
 (regenerate: STRIDER_WRITE_EXAMPLES=1 cargo test -p strider-host --lib emulate::trot_table): diagonal trot FL+HR / FR+HL, \
-duty 0.5, period 0.4 s (50 samples), stride 0.01 m per stance (0.02 m per cycle), 0.005 m swing clearance (sin² arch; 0.006 m exceeds the 2.84 rad/s knee speed limit at this period), \
+duty 0.5, period 0.42 s (50 samples), stride 0.008 m per stance (0.016 m per cycle), 0.0045 m swing clearance (sin² arch), \
 swing x a cubic Hermite matching the stance foot speed at lift-off and touchdown, feet placed by leg IK (robots::quadruped::leg_below_hip), \
 tau_ff the inverse dynamics of the planned motion (torso level at 0.12 m moving at stride/(duty*period)) with the stance feet's minimum-norm contact forces (firmware computed_torque, gains zero)";
 

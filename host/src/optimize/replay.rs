@@ -72,7 +72,13 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let end_dz = sim.q()[2] - q0[2];
     let kinds = vec![ContactKind::Point; s.feet.len()];
     let ix = crate::sim::indices::indices(&s.model, &traj, &kinds, 0.0, DEFAULT_V_TIP_MAX);
-    let (mult, err) = match monodromy_fd(&s.model, |q, v| sim.cycle_map(q, v, 0.0, period), &q0, &v0, 1e-6) {
+    // perturbations that keep the stance feet on the ground (sim::on_ground)
+    let stance = sim.feet_on_ground(&q0)?;
+    let cycle = |q: &[f64], v: &[f64]| {
+        let (q, v) = sim.onto_ground(&stance, q, v)?;
+        sim.cycle_map(&q, &v, 0.0, period)
+    };
+    let (mult, err) = match monodromy_fd(&s.model, cycle, &q0, &v0, 1e-6) {
         Ok(phi) => (Some(max_floquet_multiplier(&phi)), None),
         Err(e) => (None, Some(e.to_string())),
     };

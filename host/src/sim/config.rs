@@ -48,6 +48,15 @@ pub struct SimConfig {
     /// direction falls below `-slip_velocity` (m/s); also the regularization
     /// of the sliding direction at the start of a slip.
     pub slip_velocity: f64,
+    /// A foot that touches down slower than this along the ground normal
+    /// (m/s) enters contact without the impact map: the drift
+    /// stabilization takes up its velocity, and the forces decide which feet
+    /// stay down. Rigid impacts at vanishing speed only redistribute
+    /// round-off: measured on the built-in quadruped standing on four feet
+    /// after a 1e-6 perturbation, two front feet touching down at ~0.25 mm/s
+    /// each released the other through a pulling impulse, 18 000 times in
+    /// 0.2 s. 0: every touchdown is an impact.
+    pub impact_velocity: f64,
     /// Event times are located to this precision (s).
     pub event_time_tolerance: f64,
     /// Most contact events at one instant before the run stops with
@@ -73,6 +82,7 @@ impl Default for SimConfig {
             contact_tolerance: 1e-9,
             force_tolerance: 1e-9,
             slip_velocity: 1e-6,
+            impact_velocity: 1e-3,
             event_time_tolerance: 1e-11,
             max_events_per_instant: 64,
             control_period: None,
@@ -116,6 +126,9 @@ impl SimConfig {
         }
         if !(self.mu >= 0.0 && self.mu.is_finite()) {
             return bad("friction coefficient mu must be >= 0 and finite");
+        }
+        if !(self.impact_velocity >= 0.0 && self.impact_velocity.is_finite()) {
+            return bad("impact_velocity must be >= 0 and finite");
         }
         if !(self.contact_tolerance >= 0.0 && self.force_tolerance >= 0.0 && self.slip_velocity > 0.0) {
             return bad("contact_tolerance, force_tolerance must be >= 0, slip_velocity > 0");

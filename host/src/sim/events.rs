@@ -44,6 +44,13 @@ pub fn tangential_velocity(kin: &FootKin, terrain: &dyn Terrain) -> [f64; 3] {
     [kin.v[0] - vn * n[0], kin.v[1] - vn * n[1], kin.v[2] - vn * n[2]]
 }
 
+/// The speed of a foot into the ground (m/s; along minus the ground normal,
+/// negative when it moves away).
+pub fn normal_speed(kin: &FootKin, terrain: &dyn Terrain) -> f64 {
+    let n = terrain.normal(kin.p[0], kin.p[1]);
+    -(kin.v[0] * n[0] + kin.v[1] * n[1] + kin.v[2] * n[2])
+}
+
 /// The event function values, two per foot, for the modes and forces in
 /// `modes` (from an evaluation of the dynamics at this state) and the foot
 /// kinematics `kin` at the same state.

@@ -11,7 +11,8 @@
 //! [`tree_factor`]; `unrolled` for their short fixed-length kernels),
 //! [`terrain`],
 //! [`controller`], [`config`], [`simulator`] (the event-driven loop),
-//! [`trajectory`], [`floquet`], [`error`].
+//! [`trajectory`], [`floquet`] (with [`on_ground`] for gaits that start on
+//! the ground), [`error`].
 
 mod base_schur;
 pub mod config;
@@ -24,6 +25,7 @@ pub mod held;
 pub mod indices;
 pub mod integrator;
 pub mod mode_dynamics;
+pub mod on_ground;
 pub mod simulator;
 pub mod terrain;
 pub mod trajectory;

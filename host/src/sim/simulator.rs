@@ -14,7 +14,7 @@ use super::config::SimConfig;
 use super::contact_mode::{ContactMode, ContactState, EventKind, EventRecord, Foot};
 use super::controller::{ActuatorFn, Controller};
 use super::error::{check_finite, check_len, check_time, SimError};
-use super::events::{event_kind, event_values, locate, split_force, tangential_velocity, touchdown_value};
+use super::events::{event_kind, event_values, locate, normal_speed, split_force, tangential_velocity, touchdown_value};
 use super::integrator::{dopri5_step, rk4_step, Integrator, Ode, Stages};
 use super::mode_dynamics::{FootKin, Plant};
 use super::terrain::Terrain;
@@ -115,6 +115,12 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
     /// The model.
     pub fn model(&self) -> &Model<f64, NB, NV> {
         &self.plant.model
+    }
+
+    /// The plant (model, workspaces, feet, ground), for the simulator's own
+    /// modules.
+    pub(crate) fn plant_mut(&mut self) -> &mut Plant<NB, NV> {
+        &mut self.plant
     }
     /// The settings.
     pub fn config(&self) -> &SimConfig {
@@ -284,8 +290,13 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
             .collect();
         let (q, v) = (self.x[..nq].to_vec(), self.x[nq..].to_vec());
         let mut v_after = v.clone();
+        // a touchdown at vanishing speed is a contact, not an impact
+        let mut kin0 = Vec::new();
+        self.plant.foot_kinematics(&q, &v, &mut kin0)?;
+        let limit = self.plant.cfg.impact_velocity;
+        let slow = limit > 0.0 && new.iter().all(|&i| kin0.get(i).is_some_and(|k| normal_speed(k, &*self.plant.terrain) <= limit));
         loop {
-            if set.is_empty() {
+            if set.is_empty() || slow {
                 break;
             }
             let imp = self.plant.impact(self.t, &q, &v, &set, &mut v_after)?;
