@@ -13,7 +13,7 @@
 
 use super::crba::mass_matrix_from_composites;
 use super::kinematics::gravity_motion;
-use crate::model::{Data, Joint, Model, ModelError, NO_PARENT};
+use crate::model::{Body, Data, Joint, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
 use crate::spatial::{Force, Mat3, Motion, Se3, Vec3};
 
@@ -29,6 +29,22 @@ pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
     data: &mut Data<T, NB, NV>,
     q: &[T],
     v: &[T],
+) {
+    world_pass(model, data, q, v, |_, _, _| {});
+}
+
+/// [`world_placements`], calling `then(i, body, data)` for each body `i` as soon as
+/// its placement and world subspace columns are in `data` (parents before
+/// children): one loop over the bodies for passes that only need the body's
+/// own and its parent's quantities, so the placement just computed is still
+/// at hand.
+#[inline(always)]
+fn world_pass<T: Real, const NB: usize, const NV: usize>(
+    model: &Model<T, NB, NV>,
+    data: &mut Data<T, NB, NV>,
+    q: &[T],
+    v: &[T],
+    mut then: impl FnMut(usize, &Body<T>, &mut Data<T, NB, NV>),
 ) {
     for (i, b) in model.bodies.iter().enumerate() {
         let (iq, iv) = (b.idx_q, b.idx_v);
@@ -67,6 +83,7 @@ pub(crate) fn world_placements<T: Real, const NB: usize, const NV: usize>(
                 }
             }
         }
+        then(i, b, data);
     }
 }
 
@@ -183,29 +200,34 @@ fn all_terms<T: Real, const NB: usize, const NV: usize>(
     root_rows: bool,
 ) -> Result<(), ModelError> {
     model.check_qv(q, v)?;
-    world_placements(model, data, q, v);
     let a0 = gravity_motion(model);
     let mut of = [Force::zeros(); NB];
-    for (i, b) in model.bodies.iter().enumerate() {
+    world_pass(model, data, q, v, |i, b, data| {
         let (iv, nv) = (b.idx_v, b.nv());
-        let om = data.o_m_i[i];
+        // (the placement read in place: a copy of it would go through the stack)
+        let om = &data.o_m_i[i];
         // the joint twist in the world: Σ ᵒS_k v_k
         let mut vj = Motion::zeros();
         for k in 0..nv {
             vj += data.o_s[iv + k].scale(v[iv + k]);
         }
-        let (vp, ap) = if b.parent == NO_PARENT { (Motion::zeros(), a0) } else { (data.ov[b.parent], data.oa[b.parent]) };
-        let ov = vp + vj;
-        let mut oa = ap + ov.cross(&vj);
+        // a root's twist is its joint's, and `vj × vj` is exactly zero
+        let (ov, mut oa) = match (data.ov.get(b.parent), data.oa.get(b.parent)) {
+            (Some(vp), Some(ap)) => {
+                let ov = *vp + vj;
+                (ov, *ap + ov.cross(&vj))
+            }
+            _ => (vj, a0),
+        };
         if b.joint.axis_index().is_none() {
             oa += om.act_motion(&data.joint[i].c);
         }
+        let oi = b.inertia.transform_to_parent(om);
         data.ov[i] = ov;
         data.oa[i] = oa;
-        let oi = b.inertia.transform_to_parent(&om);
         data.ycrb[i] = oi;
         of[i] = oi.mul_motion(&oa) + ov.cross_force(&oi.mul_motion(&ov));
-    }
+    });
     mass_matrix_from_composites(model, data, root_rows);
     for (i, b) in model.bodies.iter().enumerate().rev() {
         for r in b.idx_v..b.idx_v + b.nv() {

@@ -45,8 +45,10 @@ pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: us
     let nvt = model.nv();
     // the entries outside the subtrees are zero; the others are written
     // below, both triangles at once
+    // (whole rows of the capacity: stores of a constant size, not a call
+    // to memset per row)
     for row in data.m.iter_mut().take(nvt) {
-        row[..nvt].fill(T::zero());
+        *row = [T::zero(); NV];
     }
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv, nvs) = (b.idx_v, b.nv(), b.nv_subtree);

@@ -49,6 +49,7 @@ impl<T: Real> Inertia<T> {
     ///
     /// With `d = c₁ − c₂` the parallel-axis terms of both parts about the joint
     /// centre of mass combine into one: `I = I₁ + I₂ + (m₁m₂/m)(|d|² 1 − d dᵀ)`.
+    #[inline]
     pub fn add(&self, o: &Self) -> Self {
         let m = self.mass + o.mass;
         if m <= T::zero() {
