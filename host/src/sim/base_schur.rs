@@ -59,6 +59,8 @@ const BN: usize = 6;
 const BR: usize = 6;
 /// The most branches.
 const NBR: usize = 8;
+/// The dofs and rows of a square branch ([`prepare_square`]).
+const SQ: usize = 3;
 
 /// Why the base Schur complement does not apply: the caller takes the
 /// general path.
@@ -89,6 +91,17 @@ struct Branch {
     ls_inv: [f64; BR],
     /// `F_i = L_S⁻¹ (J_ib − Vᵀ Q)` (rows × base dofs).
     f: [[f64; BB]; BR],
+    /// Whether the branch was prepared by [`prepare_square`] (then `jinv`,
+    /// `g`, `k`, `mii` and `q` hold its system, not the factors above).
+    square: bool,
+    /// `J_i⁻¹` (dofs × rows).
+    jinv: [[f64; SQ]; SQ],
+    /// `G = J_i⁻¹ J_ib` (dofs × base dofs).
+    g: [[f64; BB]; SQ],
+    /// `K = M_ii G − M_ib` (dofs × base dofs).
+    k: [[f64; BB]; SQ],
+    /// `M_ii`.
+    mii: [[f64; SQ]; SQ],
 }
 
 impl Branch {
@@ -106,6 +119,11 @@ impl Branch {
             ls: [[0.0; BR]; BR],
             ls_inv: [0.0; BR],
             f: [[0.0; BB]; BR],
+            square: false,
+            jinv: [[0.0; SQ]; SQ],
+            g: [[0.0; BB]; SQ],
+            k: [[0.0; BB]; SQ],
+            mii: [[0.0; SQ]; SQ],
         }
     }
 }
@@ -385,6 +403,137 @@ fn solve_branch_up<const B: usize, const N: usize, const R: usize>(
     }
 }
 
+/// A square branch (as many contact rows as dofs, [`SQ`]: a point foot at
+/// the end of a 3-dof leg) with `J_i` invertible: the branch's
+/// accelerations follow from the base's, `a_i = J_i⁻¹ (β_i − J_ib a_b)`, and
+/// with `G = J_i⁻¹ J_ib` its part of the reduced base matrix,
+/// `Gᵀ M_ii G − M_bi G − Gᵀ M_ib` (the `F_iᵀ F_i − Q_iᵀ Q_i` of
+/// [`prepare_branch`], without its two factors and three triangular
+/// solves), is the symmetric part of `Gᵀ (K − M_ib)` with
+/// `K = M_ii G − M_ib`: that product is added to `x` (the caller adds the
+/// symmetric part of the sum to the base matrix). Keeps `J_i⁻¹`, `G`, `K`
+/// and `M_ii` for the solve. Fails when `J_i` is singular ([`inverse3`]).
+#[inline(always)]
+fn prepare_square<const NV: usize>(
+    br: &mut Branch,
+    m: &[[f64; NV]; NV],
+    f_crb: &[Force<f64>; NV],
+    x: &mut [[f64; BB]; BB],
+) -> Result<(), Unsupported> {
+    let s0 = br.start;
+    // J_i (rows × dofs) from Jᵀ
+    let mut j = [[0.0; SQ]; SQ];
+    for (d, vd) in br.v.iter().take(SQ).enumerate() {
+        for (k, jk) in j.iter_mut().enumerate() {
+            jk[d] = vd[k];
+        }
+    }
+    let jinv = inverse3(&j)?;
+    for i in 0..SQ {
+        let mi = &m[(s0 + i).min(NV - 1)];
+        for l in 0..SQ {
+            br.mii[i][l] = mi[(s0 + l).min(NV - 1)];
+        }
+        br.q[i] = force6(&f_crb[(s0 + i).min(NV - 1)]);
+    }
+    // G = J⁻¹ J_ib
+    for i in 0..SQ {
+        let mut row = [0.0; BB];
+        for k in 0..SQ {
+            let w = jinv[i][k];
+            for c in 0..BB {
+                row[c] += w * br.jb[k][c];
+            }
+        }
+        br.g[i] = row;
+    }
+    // K = M_ii G − M_ib and N = K − M_ib
+    let mut n = [[0.0; BB]; SQ];
+    for i in 0..SQ {
+        let mut row = [0.0; BB];
+        for c in 0..BB {
+            row[c] = -br.q[i][c];
+        }
+        for l in 0..SQ {
+            let w = br.mii[i][l];
+            for c in 0..BB {
+                row[c] += w * br.g[l][c];
+            }
+        }
+        br.k[i] = row;
+        for c in 0..BB {
+            n[i][c] = row[c] - br.q[i][c];
+        }
+    }
+    // x += Gᵀ N (whole rows: they vectorize)
+    for a in 0..BB {
+        let mut row = x[a];
+        for i in 0..SQ {
+            let w = br.g[i][a];
+            for c in 0..BB {
+                row[c] += w * n[i][c];
+            }
+        }
+        x[a] = row;
+    }
+    br.jinv = jinv;
+    Ok(())
+}
+
+/// The first half of a square branch's solve: `w = J_i⁻¹ β_i` (into `y`)
+/// and `Kᵀ w − Gᵀ f_i` added to the base right-hand side `rb`
+/// (`f_b − M_bi w + Gᵀ (M_ii w − f_i)` is the base row with
+/// `a_i = w − G a_b` and the multipliers eliminated).
+#[inline(always)]
+fn solve_square_down(br: &Branch, f: &[f64], beta: &[f64], y: &mut [f64; BN], rb: &mut [f64; BB]) {
+    let mut b = [0.0; SQ];
+    for (k, bk) in b.iter_mut().enumerate() {
+        *bk = beta.get(br.rows[k]).copied().unwrap_or(0.0);
+    }
+    for i in 0..SQ {
+        let w = br.jinv[i][0] * b[0] + br.jinv[i][1] * b[1] + br.jinv[i][2] * b[2];
+        y[i] = w;
+        let fi = f.get(br.start + i).copied().unwrap_or(0.0);
+        for c in 0..BB {
+            rb[c] += w * br.k[i][c] - fi * br.g[i][c];
+        }
+    }
+}
+
+/// The second half: `a_i = w − G a_b` (into `ddq`) and
+/// `λ_i = J_i⁻ᵀ (M_ib a_b + M_ii a_i − f_i)` (the branch's rows of the
+/// dynamics solved for the multipliers, into `lambda` at the branch's rows).
+#[inline(always)]
+fn solve_square_up(br: &Branch, ab: &[f64; BB], f: &[f64], y: &[f64; BN], lambda: &mut [f64], ddq: &mut [f64]) {
+    let mut acc = [0.0; SQ];
+    for i in 0..SQ {
+        let mut s = y[i];
+        for c in 0..BB {
+            s -= br.g[i][c] * ab[c];
+        }
+        acc[i] = s;
+        if let Some(x) = ddq.get_mut(br.start + i) {
+            *x = s;
+        }
+    }
+    let mut t = [0.0; SQ];
+    for i in 0..SQ {
+        let mut s = -f.get(br.start + i).copied().unwrap_or(0.0);
+        for c in 0..BB {
+            s += br.q[i][c] * ab[c];
+        }
+        for l in 0..SQ {
+            s += br.mii[i][l] * acc[l];
+        }
+        t[i] = s;
+    }
+    for k in 0..SQ {
+        if let Some(l) = lambda.get_mut(br.rows[k]) {
+            *l = br.jinv[0][k] * t[0] + br.jinv[1][k] * t[1] + br.jinv[2][k] * t[2];
+        }
+    }
+}
+
 /// A force as `[lin; ang]`.
 #[inline(always)]
 fn force6(f: &Force<f64>) -> [f64; 6] {
@@ -423,6 +572,7 @@ struct BaseColumns {
 
 /// The inverse of a 3×3 matrix by cofactors; fails when the determinant is
 /// below `1e-10` times the cube of the largest entry.
+#[inline]
 fn inverse3(m: &[[f64; 3]; 3]) -> Result<[[f64; 3]; 3], Unsupported> {
     let c = |i: usize, j: usize| {
         let (i1, i2, j1, j2) = ((i + 1) % 3, (i + 2) % 3, (j + 1) % 3, (j + 2) % 3);
@@ -580,8 +730,16 @@ impl BaseSchur {
         // the common case, the branch's first rows along the whole branch
         // (a foot at the end of a serial leg): `Jᵀ` is the rows as given
         if br.r == 0 && leg.len() == br.n && leg.iter().enumerate().all(|(i, &d)| d == br.start + i) {
-            br.v[..br.n].copy_from_slice(jr_leg);
-            br.jb[..rows].copy_from_slice(spatial);
+            if br.n == SQ && rows == SQ {
+                // the square shape with constant lengths: moves, not memcpy calls
+                for i in 0..SQ {
+                    br.v[i] = jr_leg[i];
+                    br.jb[i] = spatial[i];
+                }
+            } else {
+                br.v[..br.n].copy_from_slice(jr_leg);
+                br.jb[..rows].copy_from_slice(spatial);
+            }
             for (d, r) in br.rows[..rows].iter_mut().enumerate() {
                 *r = row + d;
             }
@@ -621,8 +779,24 @@ impl BaseSchur {
     ) -> Result<(), Unsupported> {
         let nb = self.nb.ok_or(Unsupported)?;
         let mut a = inertia6(ic);
+        // the square branches' parts, before their symmetric part is taken
+        let mut x = [[0.0; BB]; BB];
+        let mut any_square = false;
         for br in &mut self.branches {
-            by_shape!(nb, br, prepare_branch::<NV>(br, m, f_crb, nb, &mut a))?;
+            br.square = nb == BB && br.n == SQ && br.r == SQ && prepare_square::<NV>(br, m, f_crb, &mut x).is_ok();
+            if br.square {
+                any_square = true;
+            } else {
+                by_shape!(nb, br, prepare_branch::<NV>(br, m, f_crb, nb, &mut a))?;
+            }
+        }
+        if any_square {
+            // the lower triangle (all that the factor reads)
+            for i in 0..BB {
+                for j in 0..=i {
+                    a[i][j] += 0.5 * (x[i][j] + x[j][i]);
+                }
+            }
         }
         let mut inv = [0.0; BB];
         cholesky::<BB, BB>(&mut a, &mut inv, nb)?;
@@ -645,12 +819,20 @@ impl BaseSchur {
         let mut y = [[0.0; BN]; NBR];
         let mut g = [[0.0; BR]; NBR];
         for ((br, y), g) in self.branches.iter().zip(y.iter_mut()).zip(g.iter_mut()) {
-            by_shape!(nb, br, solve_branch_down(br, f, beta, y, g, &mut rb));
+            if br.square {
+                solve_square_down(br, f, beta, y, &mut rb);
+            } else {
+                by_shape!(nb, br, solve_branch_down(br, f, beta, y, g, &mut rb));
+            }
         }
         forward::<BB, BB>(&self.a, &self.a_inv, &mut rb, nb);
         backward::<BB, BB>(&self.a, &self.a_inv, &mut rb, nb);
         for ((br, y), g) in self.branches.iter().zip(y.iter_mut()).zip(g.iter_mut()) {
-            by_shape!(nb, br, solve_branch_up(br, &rb, y, g, lambda, ddq));
+            if br.square {
+                solve_square_up(br, &rb, f, y, lambda, ddq);
+            } else {
+                by_shape!(nb, br, solve_branch_up(br, &rb, y, g, lambda, ddq));
+            }
         }
         // a_b = S_b⁻¹ ψ
         for (x, a) in ddq.iter_mut().zip(self.sb.solve(rb)) {
