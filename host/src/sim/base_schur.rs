@@ -421,6 +421,10 @@ fn prepare_square<const NV: usize>(
     x: &mut [[f64; BB]; BB],
 ) -> Result<(), Unsupported> {
     let s0 = br.start;
+    // (one foot's rows: consecutive, as the solve reads them)
+    if br.rows[1] != br.rows[0] + 1 || br.rows[2] != br.rows[0] + 2 {
+        return Err(Unsupported);
+    }
     // J_i (rows × dofs) from Jᵀ
     let mut j = [[0.0; SQ]; SQ];
     for (d, vd) in br.v.iter().take(SQ).enumerate() {
@@ -480,22 +484,29 @@ fn prepare_square<const NV: usize>(
     Ok(())
 }
 
+/// The `SQ` entries of `x` from `at` (zeros past its end).
+#[inline(always)]
+fn take3(x: &[f64], at: usize) -> [f64; SQ] {
+    match x.get(at..at + SQ) {
+        Some(&[a, b, c]) => [a, b, c],
+        _ => [0.0; SQ],
+    }
+}
+
 /// The first half of a square branch's solve: `w = J_i⁻¹ β_i` (into `y`)
 /// and `Kᵀ w − Gᵀ f_i` added to the base right-hand side `rb`
 /// (`f_b − M_bi w + Gᵀ (M_ii w − f_i)` is the base row with
 /// `a_i = w − G a_b` and the multipliers eliminated).
 #[inline(always)]
 fn solve_square_down(br: &Branch, f: &[f64], beta: &[f64], y: &mut [f64; BN], rb: &mut [f64; BB]) {
-    let mut b = [0.0; SQ];
-    for (k, bk) in b.iter_mut().enumerate() {
-        *bk = beta.get(br.rows[k]).copied().unwrap_or(0.0);
-    }
+    // the rows of a square branch are consecutive (one foot's)
+    let b = take3(beta, br.rows[0]);
+    let fi = take3(f, br.start);
     for i in 0..SQ {
         let w = br.jinv[i][0] * b[0] + br.jinv[i][1] * b[1] + br.jinv[i][2] * b[2];
         y[i] = w;
-        let fi = f.get(br.start + i).copied().unwrap_or(0.0);
         for c in 0..BB {
-            rb[c] += w * br.k[i][c] - fi * br.g[i][c];
+            rb[c] += w * br.k[i][c] - fi[i] * br.g[i][c];
         }
     }
 }
@@ -505,6 +516,7 @@ fn solve_square_down(br: &Branch, f: &[f64], beta: &[f64], y: &mut [f64; BN], rb
 /// dynamics solved for the multipliers, into `lambda` at the branch's rows).
 #[inline(always)]
 fn solve_square_up(br: &Branch, ab: &[f64; BB], f: &[f64], y: &[f64; BN], lambda: &mut [f64], ddq: &mut [f64]) {
+    let fi = take3(f, br.start);
     let mut acc = [0.0; SQ];
     for i in 0..SQ {
         let mut s = y[i];
@@ -512,13 +524,10 @@ fn solve_square_up(br: &Branch, ab: &[f64; BB], f: &[f64], y: &[f64; BN], lambda
             s -= br.g[i][c] * ab[c];
         }
         acc[i] = s;
-        if let Some(x) = ddq.get_mut(br.start + i) {
-            *x = s;
-        }
     }
     let mut t = [0.0; SQ];
     for i in 0..SQ {
-        let mut s = -f.get(br.start + i).copied().unwrap_or(0.0);
+        let mut s = -fi[i];
         for c in 0..BB {
             s += br.q[i][c] * ab[c];
         }
@@ -527,10 +536,12 @@ fn solve_square_up(br: &Branch, ab: &[f64; BB], f: &[f64], y: &[f64; BN], lambda
         }
         t[i] = s;
     }
-    for k in 0..SQ {
-        if let Some(l) = lambda.get_mut(br.rows[k]) {
-            *l = br.jinv[0][k] * t[0] + br.jinv[1][k] * t[1] + br.jinv[2][k] * t[2];
-        }
+    if let Some([d0, d1, d2]) = ddq.get_mut(br.start..br.start + SQ) {
+        [*d0, *d1, *d2] = acc;
+    }
+    if let Some([l0, l1, l2]) = lambda.get_mut(br.rows[0]..br.rows[0] + SQ) {
+        let l = |k: usize| br.jinv[0][k] * t[0] + br.jinv[1][k] * t[1] + br.jinv[2][k] * t[2];
+        [*l0, *l1, *l2] = [l(0), l(1), l(2)];
     }
 }
 
