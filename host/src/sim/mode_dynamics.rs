@@ -571,7 +571,7 @@ impl<const NB: usize, const NV: usize> Ode for Plant<NB, NV> {
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (q, v) = x.split_at(nq);
-        if x.iter().any(|a| !a.is_finite()) {
+        if !all_finite(x) {
             return Err(SimError::Diverged { t });
         }
         self.normalized_q(q)?;
@@ -629,12 +629,30 @@ pub fn configuration_rate<T: Real, const NB: usize, const NV: usize>(
             }
             Joint::Spherical => quat_rate(&q[iq..iq + 4], &v[iv..iv + 3], &mut dq[iq..iq + 4]),
             _ => {
-                for k in 0..b.nv() {
-                    dq[iq + k] = v[iv + k];
+                let n = b.nv();
+                for (d, x) in dq[iq..iq + n].iter_mut().zip(&v[iv..iv + n]) {
+                    *d = *x;
                 }
             }
         }
     }
+}
+
+/// Whether every entry is finite: `a · 0` is zero for finite `a` and NaN
+/// otherwise, summed in two lanes without a branch per entry (a vector
+/// multiply and add per pair, instead of a test and a jump per entry).
+fn all_finite(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 2];
+    let pairs = x.chunks_exact(2);
+    let rest = pairs.remainder();
+    for p in pairs {
+        acc[0] += p[0] * 0.0;
+        acc[1] += p[1] * 0.0;
+    }
+    for a in rest {
+        acc[0] += a * 0.0;
+    }
+    (acc[0] + acc[1]).is_finite()
 }
 
 /// `q̇ = ½ q ⊗ (ω, 0)` for `q = (x, y, z, w)`, `ω` in the child frame.
