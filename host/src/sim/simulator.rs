@@ -201,6 +201,11 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
     /// Evaluate the dynamics at the current state (forces, torques, events).
     fn refresh(&mut self) -> Result<(), SimError> {
         self.sample_controller(true)?;
+        self.evaluate()
+    }
+
+    /// [`Simulator::refresh`] with the torques just sampled at this state.
+    fn evaluate(&mut self) -> Result<(), SimError> {
         let mut f = self.spare_f();
         self.plant.rhs(self.t, &self.x, &mut f)?;
         let nq = self.plant.model.nq();
@@ -245,11 +250,12 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         }
     }
 
-    /// Sample a held controller when its period is due (`force`: now).
-    fn sample_controller(&mut self, force: bool) -> Result<(), SimError> {
+    /// Sample a held controller when its period is due (`force`: now);
+    /// returns whether it was sampled.
+    fn sample_controller(&mut self, force: bool) -> Result<bool, SimError> {
         let Some(p) = self.plant.cfg.control_period else {
             self.plant.held_tau = None;
-            return Ok(());
+            return Ok(false);
         };
         if force || self.t >= self.next_control - 1e-12 * p.max(1.0) {
             let nq = self.plant.model.nq();
@@ -270,8 +276,9 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
                 }
             }
             self.f0 = None;
+            return Ok(true);
         }
-        Ok(())
+        Ok(false)
     }
 
     /// Touchdown of the feet `new` (indices): the impact with every foot
@@ -434,9 +441,14 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         if t_stop <= self.t {
             return Ok(self.t);
         }
-        self.sample_controller(false)?;
+        let sampled = self.sample_controller(false)?;
         if self.f0.is_none() {
-            self.refresh()?;
+            // (a sample just taken is not taken again at the same state)
+            if sampled {
+                self.evaluate()?;
+            } else {
+                self.refresh()?;
+            }
             // A new torque sample changes the contact forces at once: a held
             // foot may pull, or leave its friction cone, already at the
             // step's start. No event can cross zero inside the step then, so
