@@ -49,7 +49,7 @@ fn world_pass<T: Real, const NB: usize, const NV: usize>(
     for (i, b) in model.bodies.iter().enumerate() {
         let (iq, iv) = (b.idx_q, b.idx_v);
         let js = &mut data.joint[i];
-        b.joint.calc(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], js);
+        b.joint.calc_inline(&q[iq..iq + b.nq()], &v[iv..iv + b.nv()], js);
         // a joint frame that is a pure translation of its parent (as in most
         // robot descriptions) needs no rotation products here
         let translation_only = b.placement.rot == Mat3::identity();

@@ -191,6 +191,13 @@ impl<T: Real> Joint<T> {
     /// slice of `q` (length `nq`) and of `v` (length `nv`). Missing entries read
     /// as zero; callers check lengths once at the algorithm's entry.
     pub fn calc(&self, q: &[T], v: &[T], js: &mut JointState<T>) {
+        self.calc_inline(q, v, js);
+    }
+
+    /// [`Joint::calc`] inlined into its caller (the world placements' loop,
+    /// which reads the state back at once: its values stay in registers).
+    #[inline(always)]
+    pub(crate) fn calc_inline(&self, q: &[T], v: &[T], js: &mut JointState<T>) {
         let z = T::zero();
         match *self {
             Joint::RevoluteX | Joint::RevoluteY | Joint::RevoluteZ => {
