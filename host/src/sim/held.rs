@@ -304,10 +304,12 @@ impl<const NV: usize> HeldContacts<NV> {
             let oa = data.oa[body] - g;
             let e = p - Vec3::from_array(st.anchor);
             // γ, J q̇ (the foot's velocity, which J's rows applied to v give)
-            // and the position error
-            let (mut gamma, mut jv, mut err) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+            // and the position error; J q̈ = −γ − kd J v − kp e
             let yk = &mut self.y[nblk];
             let sp = &mut self.spatial[nblk];
+            // the chain past `from` (the positions of the rows to fill)
+            let from = from.min(m);
+            let (y_rows, cols) = (&mut yk[from..m], &ch[from..]);
             match f.kind {
                 ContactKind::Point => {
                     // r = [e; p × e] for the world axes e
@@ -315,18 +317,20 @@ impl<const NV: usize> HeldContacts<NV> {
                     sp[1] = [0.0, 1.0, 0.0, -p.z, 0.0, p.x];
                     sp[2] = [0.0, 0.0, 1.0, p.y, -p.x, 0.0];
                     // world-aligned rows at the foot point
-                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
+                    for (yp, &col) in y_rows.iter_mut().zip(cols) {
                         let s = data.o_s[col];
                         let l = s.lin + s.ang.cross(p);
                         yp[..3].copy_from_slice(&l.to_array());
                     }
                     // classical acceleration of the foot point
                     let a = oa.lin + oa.ang.cross(p) + ov.ang.cross(vp);
-                    gamma[..3].copy_from_slice(&a.to_array());
-                    jv[..3].copy_from_slice(&vp.to_array());
-                    err[..3].copy_from_slice(&e.to_array());
+                    let r = -a - vp.scale(kd) - e.scale(kp);
+                    if let Some(b) = self.base_rhs.get_mut(k..k + 3) {
+                        b.copy_from_slice(&r.to_array());
+                    }
                 }
                 ContactKind::Flat => {
+                    let mut err = [0.0; 6];
                     // rows in the sole's axes: [linear; angular] at its origin
                     let r = om.rot;
                     for k in 0..3 {
@@ -336,7 +340,7 @@ impl<const NV: usize> HeldContacts<NV> {
                         sp[k] = [a.x, a.y, a.z, pa.x, pa.y, pa.z];
                         sp[k + 3] = [0.0, 0.0, 0.0, a.x, a.y, a.z];
                     }
-                    for (yp, &col) in yk.iter_mut().zip(ch).skip(from) {
+                    for (yp, &col) in y_rows.iter_mut().zip(cols) {
                         let s = data.o_s[col];
                         let l = r.tr_mul_vec(s.lin + s.ang.cross(p));
                         let w = r.tr_mul_vec(s.ang);
@@ -344,15 +348,14 @@ impl<const NV: usize> HeldContacts<NV> {
                     }
                     let al = r.tr_mul_vec(oa.lin + oa.ang.cross(p));
                     let aw = r.tr_mul_vec(oa.ang);
-                    gamma = [al.x, al.y, al.z, aw.x, aw.y, aw.z];
+                    let gamma = [al.x, al.y, al.z, aw.x, aw.y, aw.z];
                     let (vl, vw) = (r.tr_mul_vec(vp), r.tr_mul_vec(ov.ang));
-                    jv = [vl.x, vl.y, vl.z, vw.x, vw.y, vw.z];
+                    let jv = [vl.x, vl.y, vl.z, vw.x, vw.y, vw.z];
                     err[..3].copy_from_slice(&r.tr_mul_vec(e).to_array());
+                    for d in 0..rows {
+                        self.base_rhs[k + d] = -gamma[d] - kd * jv[d] - kp * err[d];
+                    }
                 }
-            }
-            for d in 0..rows {
-                // J q̈ = −γ − kd J v − kp e
-                self.base_rhs[k + d] = -gamma[d] - kd * jv[d] - kp * err[d];
             }
             self.blocks[nblk] = Block { row: k, rows, foot: fi, last: last.unwrap_or(0), len: m };
             self.nblk += 1;
