@@ -43,7 +43,15 @@ impl<T: Real> Inertia<T> {
     /// `x` of this inertia's frame B in A.
     #[inline]
     pub fn transform_to_parent(&self, x: &Se3<T>) -> Self {
-        Inertia::new(self.mass, x.act_point(self.com), x.rot.congruence_sym(&self.inertia_com))
+        let i = &self.inertia_com.m;
+        // (principal axes along the frame's, as for most link shapes: a third
+        // of the products)
+        let rot = if i[1][0] == T::zero() && i[2][0] == T::zero() && i[2][1] == T::zero() {
+            x.rot.congruence_diag(Vec3::new(i[0][0], i[1][1], i[2][2]))
+        } else {
+            x.rot.congruence_sym(&self.inertia_com)
+        };
+        Inertia::new(self.mass, x.act_point(self.com), rot)
     }
     /// The inertia of the union of two bodies (both in the same frame).
     ///

@@ -142,6 +142,19 @@ impl<T: Real> Mat3<T> {
         let (m20, m21, m22) = (a2.dot(r0), a2.dot(r1), a2.dot(r2));
         Mat3 { m: [[m00, m10, m20], [m10, m11, m21], [m20, m21, m22]] }
     }
+    /// [`Mat3::congruence_sym`] for a diagonal `S = diag(d)`: the rows of
+    /// `R S` are those of `R` scaled entry by entry (9 products instead of 27;
+    /// the same numbers, as the products with the zeros of `S` only added
+    /// zeros).
+    #[inline]
+    pub fn congruence_diag(&self, d: Vec3<T>) -> Self {
+        let [r0, r1, r2] = [self.row(0), self.row(1), self.row(2)];
+        let a = |r: Vec3<T>| Vec3::new(r.x * d.x, r.y * d.y, r.z * d.z);
+        let (a0, a1, a2) = (a(r0), a(r1), a(r2));
+        let (m00, m10, m11) = (a0.dot(r0), a1.dot(r0), a1.dot(r1));
+        let (m20, m21, m22) = (a2.dot(r0), a2.dot(r1), a2.dot(r2));
+        Mat3 { m: [[m00, m10, m20], [m10, m11, m21], [m20, m21, m22]] }
+    }
     /// `Rᵀ S R` for a rotation `R = self`.
     #[inline]
     pub fn congruence_tr(&self, s: &Self) -> Self {
