@@ -742,7 +742,9 @@ impl BaseSchur {
         // (a foot at the end of a serial leg): `Jᵀ` is the rows as given
         if br.r == 0 && leg.len() == br.n && leg.iter().enumerate().all(|(i, &d)| d == br.start + i) {
             if br.n == SQ && rows == SQ {
-                // the square shape with constant lengths: moves, not memcpy calls
+                // the square shape with constant lengths: moves, not memcpy
+                // calls (which `copy_from_slice` of these 144 bytes makes)
+                #[allow(clippy::manual_memcpy)]
                 for i in 0..SQ {
                     br.v[i] = jr_leg[i];
                     br.jb[i] = spatial[i];
