@@ -75,8 +75,8 @@ fn compare(sil: &EmulateReport, pil: &EmulateReport) {
     assert_eq!((sil.missed_transitions, pil.missed_transitions), (0, 0));
 }
 
-/// The constructed trot (`examples/quadruped-trot.json`, 0.42 s period) for
-/// five cycles (2.1 s of control time) with computed torque, the board in
+/// The constructed trot (`examples/quadruped-trot.json`, 0.46 s period) for
+/// five cycles (2.3 s of control time) with computed torque, the board in
 /// QEMU: not fallen, the same run as software in the loop, and the board's
 /// instructions per control step.
 #[test]

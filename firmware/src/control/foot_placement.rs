@@ -43,16 +43,14 @@
 //! the reference before either torque law. A leg that does not have exactly
 //! three joints, or whose jacobian is singular, is left as the table says.
 //!
-//! **Measured, and why it is off by default.** On the constructed trots of
-//! `strider_host::emulate::trot_table` (duty 0.5 and 0.6, periods 0.4 and
-//! 0.5 s, the feet under the hips or under the centre of mass) with computed
-//! torque, `k_v` = 0.1 s and `λ` = 1 changed the time to the fall by −0.19
-//! to +0.28 s (mean +0.08 s) against both off: every one of those trots
-//! still fell within one or two cycles, so this is not yet the balance a
-//! trot needs. The torso starts to turn about the support diagonal at
-//! 0.2–0.4 rad/s within the first 10 ms of a stance, faster than gravity on
-//! a centre of mass a few millimetres off that line can explain; that cause
-//! is not found.
+//! **Measured, and why it is off by default.** Until the sixth session
+//! every constructed trot fell within one or two cycles, and this did not
+//! change that (`k_v` = 0.1 s and `λ` = 1 moved the time to the fall by
+//! −0.19 to +0.28 s). Those falls were mostly a simulator fault (swing feet
+//! released a few nanometres inside the ground never touched down again;
+//! fixed in `strider_host::sim`). On the trots that survive 20 cycles since
+//! then, `k_v` = 0.1 s or `λ` = 1 made them end sooner (the overspeed check
+//! after a scuff; BENCHMARKS.md, "Emulator"), so both stay 0.
 
 use super::config::ControlConfig;
 use super::reference::Reference;

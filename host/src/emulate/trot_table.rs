@@ -82,20 +82,22 @@ impl TrotParams {
     }
 }
 
-/// The example trot: 0.42 s period, 8 mm stride, 4.5 mm clearance, duty
+/// The example trot: 0.46 s period, 1 cm stride, 4.5 mm clearance, duty
 /// 0.5. Chosen by measurement (`emulate_tune` in
 /// `tests/tests/emulate_sil.rs`, 20 cycles, both laws) among 45 tables
 /// (periods 0.30–0.46 s, clearances 4–5 mm, strides 8–10 mm; see
-/// BENCHMARKS.md, "Emulator"): computed torque trotted 20 cycles on 22 of
-/// them, PD on 22, both on 14, and this is one of the two on which both do
-/// and computed torque tracks better. The outcome flips between
-/// neighbouring tables, so it is a working point, not a robust gait.
+/// BENCHMARKS.md, "Emulator"): computed torque trotted 20 cycles on 17 of
+/// them, PD on 25, both on 6, and this is the one of those 6 on which both
+/// walked furthest. The outcome flips between neighbouring tables, and on
+/// the same table with round-off-sized changes to the simulator (a search
+/// before the last simulator speed-up gave 22, 22 and 14), so it is a
+/// working point, not a robust gait.
 impl Default for TrotParams {
     fn default() -> Self {
         TrotParams {
-            period: 0.42,
+            period: 0.46,
             samples: 50,
-            stride: 0.008,
+            stride: 0.01,
             duty: 0.5,
             clearance: 0.0045,
             height: STANDING_HEIGHT,
@@ -241,7 +243,7 @@ pub fn trot_table(p: &TrotParams) -> GaitTable {
 /// The note written into the example file's `generator` field (ignored by the loader).
 pub const GENERATOR_NOTE: &str = "constructed by strider_host::emulate::trot_table::trot_table(&TrotParams::default()) \
 (regenerate: STRIDER_WRITE_EXAMPLES=1 cargo test -p strider-host --lib emulate::trot_table): diagonal trot FL+HR / FR+HL, \
-duty 0.5, period 0.42 s (50 samples), stride 0.008 m per stance (0.016 m per cycle), 0.0045 m swing clearance (sin² arch), \
+duty 0.5, period 0.46 s (50 samples), stride 0.01 m per stance (0.02 m per cycle), 0.0045 m swing clearance (sin² arch), \
 swing x a cubic Hermite matching the stance foot speed at lift-off and touchdown, feet placed by leg IK (robots::quadruped::leg_below_hip), \
 tau_ff the inverse dynamics of the planned motion (torso level at 0.12 m moving at stride/(duty*period)) with the stance feet's minimum-norm contact forces (firmware computed_torque, gains zero)";
 
