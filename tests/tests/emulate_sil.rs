@@ -15,8 +15,8 @@ fn trot() -> GaitTable {
 }
 
 /// A standing table: four feet down, the torso bobbing 5 mm at a 0.5 s
-/// period. The fault and protocol tests run on it (they were written when
-/// every trot fell; the trot itself is `emulate_trot_20_cycles_…`).
+/// period: the uploads over a lossy link, the NaN measurement and the CT-PD
+/// comparison run on it; the link cut and the NaN table on the trot.
 fn stand() -> GaitTable {
     trot_table(&TrotParams::standing(0.005, 0.5))
 }
@@ -100,7 +100,7 @@ fn emulate_trot_20_cycles_neither_law_falls() {
 
 #[test]
 fn emulate_link_cut_mid_gait_damps_within_50_ms() {
-    let table = stand();
+    let table = trot();
     let cut = Duration::from_millis(700);
     let opts = EmulateOptions { law: Law::PdFeedForward, cycles: 3, cut_after_start: Some(cut), ..EmulateOptions::default() };
     let r = run(Some(&table), &opts).unwrap();
@@ -153,6 +153,9 @@ fn emulate_upload_with_loss_and_corruption_completes() {
 /// switches only at a cycle boundary of the first table.
 #[test]
 fn emulate_second_table_while_walking_switches_at_a_cycle_boundary() {
+    // standing tables: over the lossy link the gait starts later (0.72 s
+    // instead of 0.19 s), and the trot started there ends in the overspeed
+    // check after 1.5 s (measured; the trot is a working point of its start)
     let table = stand();
     let second = trot_table(&TrotParams::standing(0.004, 0.5));
     let (h, samples) = second.to_wire().unwrap();
@@ -191,7 +194,7 @@ fn emulate_second_table_while_walking_switches_at_a_cycle_boundary() {
 /// reaches the host, and the robot keeps walking on the old table.
 #[test]
 fn emulate_nan_table_is_refused_and_the_old_one_keeps_walking() {
-    let table = stand();
+    let table = trot();
     let (h, mut samples) = table.to_wire().unwrap();
     samples[7].joints[4].q = f32::NAN;
     let opts = EmulateOptions { law: Law::PdFeedForward, cycles: 3, second_upload: Some((Duration::from_millis(300), h, samples)), ..EmulateOptions::default() };
