@@ -62,6 +62,10 @@ pub struct SimConfig {
     /// Most contact events at one instant before the run stops with
     /// [`SimError::TooManyEvents`].
     pub max_events_per_instant: usize,
+    /// Most contact events within any 1 ms of simulated time before the run
+    /// stops with [`SimError::Chatter`] (a gait has a few per foot per
+    /// step; 0: no limit).
+    pub max_events_per_ms: usize,
     /// Controller sampling: `None` calls the controller at every evaluation
     /// of the dynamics (continuous feedback); `Some(p)` holds its torques
     /// for `p` seconds (a digital controller at `1/p` Hz).
@@ -85,6 +89,7 @@ impl Default for SimConfig {
             impact_velocity: 1e-3,
             event_time_tolerance: 1e-11,
             max_events_per_instant: 64,
+            max_events_per_ms: 1000,
             control_period: None,
         }
     }

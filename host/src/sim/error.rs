@@ -80,6 +80,20 @@ pub enum SimError {
         /// The limit.
         limit: usize,
     },
+    /// More contact events in a short stretch of simulated time than the
+    /// limit (`SimConfig::max_events_per_ms`): the contacts chatter (e.g. a
+    /// foot driven into the ground while it slides, which the rigid model
+    /// takes as touchdown and liftoff at once, over and over): the run stops
+    /// instead of crawling.
+    #[error("contact chatter: more than {limit} contact events within 1 ms of simulated time, at t = {t} (foot {foot})")]
+    Chatter {
+        /// Time (s).
+        t: f64,
+        /// The limit.
+        limit: usize,
+        /// The foot of the last event.
+        foot: usize,
+    },
     /// The state became NaN or infinite while integrating.
     #[error("the motion diverged (state not finite) at t = {t}")]
     Diverged {

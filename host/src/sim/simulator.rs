@@ -29,6 +29,9 @@ use strider_firmware::model::Model;
 /// ground start in contact.
 pub const INITIAL_CONTACT_DISTANCE: f64 = 1e-7;
 
+/// A normal impulse below minus this pulls (N·s).
+const IMPULSE_TOLERANCE: f64 = 1e-12;
+
 /// The hybrid simulator of a robot with at most `NB` bodies and `NV` dofs.
 pub struct Simulator<const NB: usize, const NV: usize> {
     plant: Plant<NB, NV>,
@@ -146,7 +149,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
     pub fn contacts(&self) -> &[ContactState] {
         &self.plant.modes
     }
-    /// Every event located so far.
+    /// Every event located since the last [`Simulator::set_state`].
     pub fn events(&self) -> &[EventRecord] {
         &self.events
     }
@@ -174,6 +177,8 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         for m in self.plant.modes.iter_mut() {
             *m = ContactState::free();
         }
+        // a new run: its own event log (and chatter window)
+        self.events.clear();
         let mut kin = Vec::new();
         self.plant.foot_kinematics(&x[..nq], &x[nq..], &mut kin)?;
         let mut touching = Vec::new();
@@ -287,43 +292,22 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         Ok(false)
     }
 
-    /// Touchdown of the feet `new` (indices): the impact with every foot
-    /// already on the ground, releasing feet whose impulse would pull, then
-    /// all of them stick.
+    /// Touchdown of the feet `new` (indices): the impact with the feet
+    /// already on the ground ([`Self::impact_set`]: which of them hold), or
+    /// none if the touchdown is slower than `impact_velocity`; then the feet
+    /// that hold stick and the others are released.
     fn touchdown(&mut self, new: &[usize]) -> Result<(), SimError> {
         let nq = self.plant.model.nq();
-        let mut set: Vec<usize> = (0..self.plant.feet.len())
+        let cand: Vec<usize> = (0..self.plant.feet.len())
             .filter(|&i| self.plant.modes[i].in_contact() || new.contains(&i))
             .collect();
         let (q, v) = (self.x[..nq].to_vec(), self.x[nq..].to_vec());
-        let mut v_after = v.clone();
         // a touchdown at vanishing speed is a contact, not an impact
         let mut kin0 = Vec::new();
         self.plant.foot_kinematics(&q, &v, &mut kin0)?;
         let limit = self.plant.cfg.impact_velocity;
         let slow = limit > 0.0 && new.iter().all(|&i| kin0.get(i).is_some_and(|k| normal_speed(k, &*self.plant.terrain) <= limit));
-        loop {
-            if set.is_empty() || slow {
-                break;
-            }
-            let imp = self.plant.impact(self.t, &q, &v, &set, &mut v_after)?;
-            // the most negative normal impulse pulls: release that foot
-            let worst = imp
-                .iter()
-                .enumerate()
-                .filter(|(_, l)| **l < -1e-12)
-                .min_by(|a, b| a.1.total_cmp(b.1))
-                .map(|(s, _)| s);
-            match worst {
-                Some(s) => {
-                    set.remove(s);
-                }
-                None => break,
-            }
-        }
-        if set.is_empty() {
-            v_after.copy_from_slice(&v);
-        }
+        let (set, v_after) = if slow || cand.is_empty() { (cand, v.clone()) } else { self.impact_set(&q, &v, &cand)? };
         self.x[nq..].copy_from_slice(&v_after);
         let mut kin = Vec::new();
         self.plant.foot_kinematics(&q, &v_after, &mut kin)?;
@@ -344,6 +328,54 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         }
         self.f0 = None;
         Ok(())
+    }
+
+    /// The feet of `cand` (on the ground or touching down) that hold through
+    /// the impact at `(q, v)`, and the velocity after it: the impact with
+    /// all of them, then, while a normal impulse pulls, the foot with the
+    /// most negative one released and the impact solved again.
+    ///
+    /// Not a complementarity solution: it can release the very foot that
+    /// touches down (a sticking impact, all three rows of a point foot, can
+    /// need a pulling normal impulse to stop a foot that slides in). Tried
+    /// this session: every subset of the feet, largest first, for one whose
+    /// impulses push and whose released feet separate, else contact without
+    /// an impact. It did not stop the chatter it was meant for (the demo
+    /// trot's replay then chattered through force liftoffs instead; see
+    /// [`SimError::Chatter`]) and it reshuffled the emulator's trots, so the
+    /// greedy rule stays.
+    fn impact_set(&mut self, q: &[f64], v: &[f64], cand: &[usize]) -> Result<(Vec<usize>, Vec<f64>), SimError> {
+        let mut v_after = v.to_vec();
+        let mut set = cand.to_vec();
+        loop {
+            if set.is_empty() {
+                v_after.copy_from_slice(v);
+                break;
+            }
+            let imp = self.plant.impact(self.t, q, v, &set, &mut v_after)?;
+            // the most negative normal impulse pulls: release that foot
+            let worst = imp.iter().enumerate().filter(|(_, l)| **l < -IMPULSE_TOLERANCE).min_by(|a, b| a.1.total_cmp(b.1)).map(|(s, _)| s);
+            match worst {
+                Some(s) => {
+                    set.remove(s);
+                }
+                None => break,
+            }
+        }
+        Ok((set, v_after))
+    }
+
+    /// [`SimError::Chatter`] if more than `max_events_per_ms` events fell
+    /// within the last millisecond of simulated time.
+    fn check_chatter(&self) -> Result<(), SimError> {
+        let limit = self.plant.cfg.max_events_per_ms;
+        if limit == 0 || self.events.len() <= limit {
+            return Ok(());
+        }
+        match (self.events.last(), self.events.get(self.events.len() - 1 - limit)) {
+            (Some(last), Some(first)) if last.t - first.t < 1e-3 => Err(SimError::Chatter { t: self.t, limit, foot: last.foot }),
+            _ => Ok(()),
+        }
     }
 
     /// Make the contact modes consistent with the forces they give: a foot
@@ -634,6 +666,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         if self.evals_at_instant > self.plant.cfg.max_events_per_instant {
             return Err(SimError::TooManyEvents { t: self.t, limit: self.plant.cfg.max_events_per_instant });
         }
+        self.check_chatter()?;
         let mut touch = Vec::new();
         for (j, (gj, g0j)) in g.iter().zip(g0).enumerate() {
             if !(*gj <= 0.0 && *g0j > 0.0) {
