@@ -397,9 +397,13 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         if self.mode == ControlMode::Track {
             let (period, repeats) = link.active_table().map_or((0.0, false), |t| (t.header.period, t.header.repeats));
             let mut dt_us = self.advance_approach();
-            if let (false, Some(t)) = (approaching, link.active_table()) {
-                let next = self.interp.contacts_at(t, self.clock.phase() + dt_us as f32 * 1.0e-6);
-                dt_us = self.touchdown.decide(&self.config, self.planned, next, m.contacts, dt_us);
+            let waits = self.config.touchdown_wait_s > 0.0 && m.contacts.is_some();
+            match (waits, approaching, link.active_table()) {
+                (true, false, Some(t)) => {
+                    let next = self.interp.contacts_at(t, self.clock.phase() + dt_us as f32 * 1.0e-6);
+                    dt_us = self.touchdown.decide(&self.config, self.planned, next, m.contacts, dt_us);
+                }
+                _ => self.touchdown.reset(),
             }
             match self.clock.advance(dt_us, period, repeats) {
                 Advance::Within => {}

@@ -330,3 +330,34 @@ fn foot_placement_moves_swing_feet_by_the_velocity_error_and_levels_them() {
         assert!((fixed[k] - tilted[k]).norm() < 1e-6, "stance foot {k} moved");
     }
 }
+
+/// The contact flags one step ahead: those of the last sample at or before
+/// the phase, wrapping a repeating table past its period, holding the first
+/// sample's before a non-repeating table starts.
+#[test]
+fn contacts_at_looks_ahead_and_wraps() {
+    let mut t = table(&[(0.0, 0.0, 0.0), (0.2, 0.0, 0.0), (0.5, 0.0, 0.0)], 1.0, true);
+    for (s, c) in t.samples.iter_mut().zip([0b1001u8, 0b1111, 0b0110]) {
+        s.contacts = c;
+    }
+    let mut it = Interpolator::new();
+    let mut r = Reference::new();
+    let g = [0.0; MAX_JOINTS];
+    assert!(it.sample(&t, 0.3, &g, &g, &mut r));
+    assert_eq!(r.contacts, 0b1111);
+    assert_eq!(it.contacts_at(&t, 0.3), 0b1111);
+    assert_eq!(it.contacts_at(&t, 0.5), 0b0110);
+    assert_eq!(it.contacts_at(&t, 0.999), 0b0110);
+    // past the period: the next cycle's first sample
+    assert_eq!(it.contacts_at(&t, 1.0005), 0b1001);
+    assert_eq!(Interpolator::new().contacts_at(&t, 0.1), 0b1001);
+    // a table that starts late: a repeating one holds the last sample's
+    // flags before its first sample, a non-repeating one its first's
+    let mut late = t.clone();
+    for s in late.samples.iter_mut() {
+        s.t += 0.1;
+    }
+    assert_eq!(Interpolator::new().contacts_at(&late, 0.05), 0b0110);
+    late.header.repeats = false;
+    assert_eq!(Interpolator::new().contacts_at(&late, 0.05), 0b1001);
+}
