@@ -16,7 +16,7 @@ fn guess_solution() -> Solution {
     let tr = Transcription::new(s, &guess::uniform(&[1.0], p.grid.intervals));
     let x = guess::heuristic(&tr, &guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch });
     let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
-    Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0 }
+    Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None }
 }
 
 #[test]
@@ -82,6 +82,7 @@ fn shipped_solution_solves_the_shipped_problem() {
         tr,
         stages: Vec::new(),
         eval_seconds: 0.0,
+        margin: None,
     };
     let r = sol.report("shipped");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);

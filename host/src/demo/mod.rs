@@ -152,7 +152,7 @@ fn shipped(p: &GaitProblem, file: Option<&Path>) -> anyhow::Result<Solution> {
         );
     }
     let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: sh.generator.clone() };
-    Ok(Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0 })
+    Ok(Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None })
 }
 
 /// Run the demo; `log` gets a line per step.

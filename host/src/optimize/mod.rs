@@ -11,11 +11,14 @@
 //! * [`guess`]: the heuristic initial guess, warm start, grid refinement.
 //! * [`output`]: `report.json` and the gait table.
 //! * [`stability`]: S_H and the contact forces along a solved cycle.
+//! * [`feasibility`]: the actuator-margin problem that tells an unreachable
+//!   walk from a failed solve and names the binding actuator limit.
 //!
 //! [`solve`] runs the whole chain: guess (or warm start), a solve on each grid
 //! of the continuation, refinement where the local error is largest.
 
 pub mod ad;
+pub mod feasibility;
 pub mod funcs;
 pub mod guess;
 #[cfg(feature = "ipopt")]
@@ -52,6 +55,25 @@ pub struct Stage {
     pub max_violation: f64,
 }
 
+impl Stage {
+    /// The stage of one solve on `tr`, logged.
+    fn record(tr: &Transcription, out: &SolveOutcome, solver: &str, log: &mut dyn FnMut(&str)) -> Stage {
+        let (viol, _) = tr.max_violation(&out.x);
+        log(&format!(
+            "  {solver}: {:?} after {} iterations in {:.3} s, objective {:.6e}, max violation {viol:.2e}",
+            out.status, out.iterations, out.seconds, out.objective
+        ));
+        Stage {
+            intervals: tr.intervals(),
+            status: out.status.clone(),
+            iterations: out.iterations,
+            seconds: out.seconds,
+            objective: out.objective,
+            max_violation: viol,
+        }
+    }
+}
+
 /// A solved (or failed) gait problem.
 pub struct Solution {
     /// The transcription of the last stage.
@@ -64,6 +86,9 @@ pub struct Solution {
     pub outcome: SolveOutcome,
     /// Seconds spent in function and derivative evaluations (all stages).
     pub eval_seconds: f64,
+    /// The actuator-margin verdict, when the last grid did not converge and
+    /// the problem has actuator limits ([`feasibility`]).
+    pub margin: Option<feasibility::Margin>,
 }
 
 /// Where to start.
@@ -100,7 +125,18 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         grids = vec![p.grid.intervals];
     }
     let gp = guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch };
+    let base_opt = SolveOptions {
+        tol: p.solver.tolerance,
+        constr_tol: p.solver.constraint_tolerance,
+        max_iter: p.solver.max_iterations,
+        max_seconds: p.solver.max_seconds,
+        print_level: p.solver.print_level,
+        warm: false,
+        exact_hessian: p.solver.hessian == "exact",
+        extra: p.solver.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+    };
     let mut stages = Vec::new();
+    let mut last_x0 = Vec::new();
     let mut prev: Option<(Transcription, Vec<f64>)> = None;
     let mut eval_seconds = 0.0;
     let mut last = None;
@@ -147,16 +183,8 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         };
         let _ = fracs;
         let (tr, x0) = x0.unwrap_or_else(|| unreachable!());
-        let opt = SolveOptions {
-            tol: p.solver.tolerance,
-            constr_tol: p.solver.constraint_tolerance,
-            max_iter: p.solver.max_iterations,
-            max_seconds: p.solver.max_seconds,
-            print_level: p.solver.print_level,
-            warm,
-            exact_hessian: p.solver.hessian == "exact",
-            extra: p.solver.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
-        };
+        last_x0 = x0.clone();
+        let opt = SolveOptions { warm, ..base_opt.clone() };
         let (eq, ineq) = tr.counts();
         log(&format!(
             "grid {}/{}: {} intervals, {} variables, {} equality + {} inequality constraints, {} jacobian nonzeros",
@@ -169,25 +197,8 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             tr.jrow.len()
         ));
         let out = solver.solve(&tr, &x0, &opt);
-        let (viol, _) = tr.max_violation(&out.x);
         eval_seconds += *tr.eval_seconds.borrow();
-        log(&format!(
-            "  {}: {:?} after {} iterations in {:.3} s, objective {:.6e}, max violation {:.2e}",
-            solver.name(),
-            out.status,
-            out.iterations,
-            out.seconds,
-            out.objective,
-            viol
-        ));
-        stages.push(Stage {
-            intervals: total,
-            status: out.status.clone(),
-            iterations: out.iterations,
-            seconds: out.seconds,
-            objective: out.objective,
-            max_violation: viol,
-        });
+        stages.push(Stage::record(&tr, &out, solver.name(), log));
         let ok = out.status.converged();
         let x = out.x.clone();
         last = Some(out);
@@ -196,8 +207,50 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             break;
         }
     }
-    let (tr, x) = prev.unwrap_or_else(|| unreachable!());
-    let outcome = last.unwrap_or_else(|| unreachable!());
-    Ok(Solution { tr, x, stages, outcome, eval_seconds })
+    let (tr, mut x) = prev.unwrap_or_else(|| unreachable!());
+    let mut outcome = last.unwrap_or_else(|| unreachable!());
+    let mut margin = None;
+    let eval_before = *tr.eval_seconds.borrow();
+    if !outcome.status.converged() {
+        // unreachable walk or failed solve? the actuator-margin problem says
+        // from the last grid's start (measured: the 50 m/min walk on 20
+        // intervals converges from there in 251 iterations, not in 400 from
+        // the failed point), then from the failed point
+        let mut m = feasibility::actuator_margin(&tr, &last_x0, solver.as_ref(), &base_opt);
+        if m.as_ref().is_some_and(|m| !m.status.converged()) {
+            log(&format!("  actuator margin from the start: {}; again from the failed point", m.as_ref().map(|m| m.summary()).unwrap_or_default()));
+            m = feasibility::actuator_margin(&tr, &x, solver.as_ref(), &base_opt);
+        }
+        if let Some(m) = m {
+            log(&format!("  actuator margin: {} ({} iterations, {:.3} s)", m.summary(), m.iterations, m.seconds));
+            let (viol, _) = tr.max_violation(&m.x);
+            stages.push(Stage {
+                intervals: tr.intervals(),
+                status: m.status.clone(),
+                iterations: m.iterations,
+                seconds: m.seconds,
+                objective: m.excess,
+                max_violation: viol,
+            });
+            if m.infeasible {
+                outcome.status = Status::Infeasible;
+                outcome.detail = format!("{}; {}", outcome.detail, m.summary());
+                x = m.x.clone();
+                outcome.x = x.clone();
+                outcome.objective = tr.f(&x);
+            } else if m.status.converged() {
+                // the limits can be met: the walk from the margin problem's
+                // point, which meets them
+                let out = solver.solve(&tr, &m.x, &SolveOptions { warm: true, ..base_opt.clone() });
+                log("  the gait again, from the margin problem's point:");
+                stages.push(Stage::record(&tr, &out, solver.name(), log));
+                x = out.x.clone();
+                outcome = out;
+            }
+            margin = Some(m);
+        }
+    }
+    eval_seconds += *tr.eval_seconds.borrow() - eval_before;
+    Ok(Solution { tr, x, stages, outcome, eval_seconds, margin })
 }
 

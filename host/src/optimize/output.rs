@@ -36,8 +36,14 @@ pub struct Report {
     pub max_violation: f64,
     /// The worst violated constraints (name, violation), when not converged.
     pub violated: Vec<(String, f64)>,
-    /// Actuator constraints (eq. 9, eq. 24) active at the solution.
+    /// Actuator constraints (eq. 9, eq. 24) active at the solution (at the
+    /// actuator-margin optimum when the gait did not converge).
     pub binding_actuator_constraints: Vec<String>,
+    /// The actuator-margin verdict when the gait did not converge: the
+    /// excess over the actuators' capacity the walk needs (0.25 = 25 %),
+    /// whether that makes it infeasible, and the binding limits
+    /// ([`super::feasibility`]).
+    pub actuator_margin: Option<super::feasibility::Margin>,
     /// Average speed (m/s).
     pub speed_mps: f64,
     /// Step length (m): the base's travel per step.
@@ -164,8 +170,14 @@ impl Solution {
             super::Status::Failed(w) => format!("failed: {w}"),
             st => serde_json::to_value(st).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
         };
-        let mut binding = tr.active(x, 1e-3, "torque-speed line");
-        binding.extend(tr.active(x, 1e-3, "power limit"));
+        let binding = match &self.margin {
+            Some(m) if !converged => m.binding.iter().map(|(n, _)| n.clone()).collect(),
+            _ => {
+                let mut b = tr.active(x, 1e-3, "torque-speed line");
+                b.extend(tr.active(x, 1e-3, "power limit"));
+                b
+            }
+        };
         Report {
             name: name.to_string(),
             status,
@@ -181,6 +193,7 @@ impl Solution {
             max_violation: viol,
             violated: if converged { Vec::new() } else { tr.violated(x, 1e-6) },
             binding_actuator_constraints: binding,
+            actuator_margin: self.margin.clone(),
             speed_mps: d / total,
             step_length_m: if s.half { d } else { 0.5 * d },
             period_s: if s.half { 2.0 * total } else { total },

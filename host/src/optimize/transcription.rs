@@ -585,6 +585,36 @@ impl Transcription {
         format!("row {row}")
     }
 
+    /// Intervals of the grid, all phases.
+    pub fn intervals(&self) -> usize {
+        self.phases.iter().map(|pv| pv.n).sum()
+    }
+
+    /// The actuator rows (the torque-speed line of eq. 9 and the power limit
+    /// of eq. 24 at every point) with each one's capacity: the stall torque at
+    /// the joint (N·m) for the line, `M_W` (W) for the power limit.
+    pub fn actuator_rows(&self) -> Vec<(usize, f64)> {
+        let s = &*self.s;
+        let mut out = Vec::new();
+        for b in &self.blocks {
+            let F::Point(f) = &b.f else { continue };
+            let nr = s.rows_per_foot();
+            let ns = f.stance.len();
+            let fric = if nr == 2 { 2 } else { 1 };
+            let na = s.actuated.len();
+            let mut k = s.model.nv() + nr * ns + fric * ns + (s.feet.len() - ns);
+            if let Some(line) = &s.line {
+                let w = line.stall_torque();
+                out.extend(b.rows[k..k + 4 * na].iter().map(|&r| (r, w)));
+                k += 4 * na;
+            }
+            if let Some(p) = &s.power {
+                out.extend(b.rows[k..k + 2 * na].iter().map(|&r| (r, p.max_power)));
+            }
+        }
+        out
+    }
+
     /// Evaluate at `x` (values, and derivatives if `deriv`), reusing the cache.
     pub fn eval(&self, x: &[f64], deriv: bool) -> std::cell::Ref<'_, Eval> {
         {
