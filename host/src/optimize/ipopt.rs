@@ -256,7 +256,11 @@ impl NlpSolver for Ipopt {
             SetIntermediateCallback(p, intermediate);
             let ha = if exact { "exact" } else { "limited-memory" };
             AddIpoptStrOption(p, cs("hessian_approximation").into_raw(), cs(ha).into_raw());
-            AddIpoptStrOption(p, cs("mu_strategy").into_raw(), cs("adaptive").into_raw());
+            // adaptive from a guess; monotone from a converged neighbour, where
+            // the adaptive rule raised μ from 1e-5 to 1 at the fifth
+            // iteration and threw the 20 → 100 interval refinement off
+            let mu = if opt.warm { "monotone" } else { "adaptive" };
+            AddIpoptStrOption(p, cs("mu_strategy").into_raw(), cs(mu).into_raw());
             AddIpoptNumOption(p, cs("tol").into_raw(), opt.tol);
             AddIpoptNumOption(p, cs("constr_viol_tol").into_raw(), opt.constr_tol);
             AddIpoptNumOption(p, cs("max_cpu_time").into_raw(), opt.max_seconds);
