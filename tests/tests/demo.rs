@@ -29,16 +29,25 @@ fn optimizer_table_is_uploaded_to_the_emulated_firmware() {
     assert!(r.start_s.is_some(), "the firmware never started tracking: {:?}", r.transitions);
 }
 
-/// Slow in the test profile (72 hybrid simulations of a cycle for the
-/// monodromy matrix): `cargo test -p strider-tests --test demo -- --ignored`.
+/// The shipped solution, on its own grid.
+fn shipped_solution() -> Solution {
+    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).unwrap();
+    let p = GaitProblem::from_toml(TROT_TOML, "trot").unwrap();
+    let s = Arc::new(Setup::new(&p).unwrap());
+    let tr = Transcription::new(s, &sh.fracs);
+    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
+    Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None }
+}
+
+/// The demo's simulate stage and report on the shipped trot (1–2 s: 40 spans
+/// of 36 central differences each).
 #[test]
-#[ignore]
 fn simulation_floquet_and_report() {
-    let sol = guess_solution();
+    let sol = shipped_solution();
     let c = demo::simulate(&sol).unwrap();
     assert!(c.max_joint_deviation_rad.is_finite());
-    // the guess is not a periodic orbit; the analysis still gives a finite multiplier
-    assert!(c.max_floquet_multiplier.is_some_and(|m| m.is_finite() && m > 0.0), "{c:?}");
+    assert!(c.segment_max_joint_deviation_rad.is_some_and(|d| d < 1e-3), "{c:?}");
+    assert!(c.max_floquet_multiplier.is_some_and(|m| m.is_finite() && m > 1.0), "{c:?}");
     let s_h = sol.s_h_over_cycle(0.4);
     assert_eq!(s_h.len(), sol.trajectory(true).len());
     assert!(s_h.iter().all(|x| x.s_h.is_finite()), "two feet are down at every grid point");
@@ -56,7 +65,7 @@ fn simulation_floquet_and_report() {
         fallback: None,
     };
     let md = demo::markdown(&r);
-    for key in ["min S_H", "Floquet", "1621", "energy per metre", "not run"] {
+    for key in ["min S_H", "Floquet", "span by span", "1621", "energy per metre", "not run"] {
         assert!(md.contains(key), "{key} missing from the report");
     }
 }

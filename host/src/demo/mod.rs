@@ -227,9 +227,11 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     let (simulation, simulation_error) = match simulate(&sol) {
         Ok(c) => {
             log(&format!(
-                "    joints within {:.4} rad of the collocated cycle; largest Floquet multiplier {}",
+                "    span by span within {} rad of the collocated cycle; whole cycle within {:.4} rad{}; largest Floquet multiplier {}",
+                fmt_sci(c.segment_max_joint_deviation_rad),
                 c.max_joint_deviation_rad,
-                c.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.1}"))
+                c.whole_cycle_error.as_ref().map(|e| format!(" ({e})")).unwrap_or_default(),
+                c.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}"))
             ));
             (Some(c), None)
         }
@@ -328,6 +330,10 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("–".into(), |x| format!("{x:.digits$}"))
 }
 
+fn fmt_sci(v: Option<f64>) -> String {
+    v.map_or("–".into(), |x| format!("{x:.2e}"))
+}
+
 /// The human-readable report.
 pub fn markdown(r: &DemoReport) -> String {
     let o = &r.optimization;
@@ -369,8 +375,20 @@ pub fn markdown(r: &DemoReport) -> String {
     w(String::new());
     match (&r.simulation, &r.simulation_error) {
         (Some(c), _) => {
-            w(format!("- the simulated joints stay within {:.4} rad of the collocated trajectory over one cycle ({:.3} s); the base height ends {:+.4} m off.", c.max_joint_deviation_rad, c.period_s, c.end_height_deviation_m));
-            w(format!("- largest Floquet multiplier of the cycle map: **{}** (above 1: the open-loop gait is unstable, as the paper found for its trots, 664 and 630; it needs the feedback of the controller){}.", fmt_opt(c.max_floquet_multiplier, 1), c.floquet_error.as_ref().map(|e| format!(" — {e}")).unwrap_or_default()));
+            w(format!(
+                "- span by span (each stretch between two interval midpoints simulated from the collocated state, {} spans): the joints end within **{}** rad of the collocated ones, the base within {} m. That is the collocation's own error (Hermite-Simpson, shrinking with the cube of the interval length); it says the simulator and the optimizer model the same robot.",
+                c.segments,
+                fmt_sci(c.segment_max_joint_deviation_rad),
+                fmt_sci(c.segment_max_base_deviation_m)
+            ));
+            w(format!(
+                "- the whole cycle from the collocated start, open loop: the joints stray up to {:.4} rad over one cycle ({:.3} s){}; the base height ends {:+.4} m off. An unstable gait leaves its plan exponentially: the next line says how fast.",
+                c.max_joint_deviation_rad,
+                c.period_s,
+                c.whole_cycle_error.as_ref().map(|e| format!(" (the simulation {e})")).unwrap_or_default(),
+                c.end_height_deviation_m
+            ));
+            w(format!("- largest Floquet multiplier of the cycle map (product of the spans' transition matrices): **{}** (above 1: the open-loop gait is unstable and needs the feedback of the controller; the paper's trots had 664 and 630, and a value orders of magnitude above those means that open-loop deviations grow far faster in this model: BENCHMARKS.md, \"Floquet multipliers by multiple shooting\"){}.", fmt_sci(c.max_floquet_multiplier), c.floquet_error.as_ref().map(|e| format!(" — {e}")).unwrap_or_default()));
             w(format!("- min S_H of the simulated cycle: {} kg·m²/s.", fmt_opt(c.min_s_h_simulated, 4)));
         }
         (None, Some(e)) => w(format!("The simulation failed: {e}")),

@@ -308,7 +308,10 @@ impl NlpSolver for Ipopt {
         let status = match code {
             0 => Status::Optimal,
             1 | 3 | 6 => Status::Acceptable,
-            2 | -2 => Status::Infeasible,
+            2 => Status::Infeasible,
+            // a failed restoration is not a proof of infeasibility: the 30 m/min
+            // walk on 100 intervals ended there with a violation of 1e-8
+            -2 => Status::Failed("restoration failed".into()),
             -1 | -4 => Status::Limit,
             c => Status::Failed(format!("IPOPT status {c}")),
         };

@@ -214,7 +214,8 @@ impl NlpSolver for Ripopt {
         let status = match r.status {
             S::Optimal => Status::Optimal,
             S::Acceptable | S::StopAtTinyStep => Status::Acceptable,
-            S::Infeasible | S::LocalInfeasibility | S::RestorationFailed => Status::Infeasible,
+            S::Infeasible | S::LocalInfeasibility => Status::Infeasible,
+            S::RestorationFailed => Status::Failed("restoration failed".into()),
             S::MaxIterations | S::MaxTimeExceeded => Status::Limit,
             other => Status::Failed(format!("{other:?}")),
         };
