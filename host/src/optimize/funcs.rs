@@ -5,7 +5,10 @@
 //!   residual `M(q) q̈ + nle(q, q̇) − B u − Σ Jᵀλ = 0` (RNEA), the contact
 //!   acceleration constraint `J q̈ + J̇ q̇ = 0`, friction (eq. 5), swing-foot
 //!   clearance (eq. 4), the torque-speed line (eq. 9), the power limit
-//!   (eq. 24), and the objective integrands (eq. 15, 19, 21, ∫uᵀu).
+//!   (eq. 24), the S_H path constraint of the min-max criterion J_s2
+//!   (eq. 17-18: `term − σ ≥ 0` for the terms of the two-leg S_H, with the
+//!   auxiliary parameter `σ` an input), and the objective integrands
+//!   (eq. 15, 19, 21, ∫uᵀu).
 //! * [`DefectFn`]: the Hermite-Simpson defects of one interval (separated form:
 //!   midpoint interpolation and Simpson quadrature), for `x = (q, q̇)`, `ẋ = (q̇, q̈)`.
 //! * [`StartFn`]: position and velocity of the stance feet at a phase start.
@@ -18,10 +21,12 @@ use std::sync::Arc;
 use super::ad::{Func, Ws};
 use super::setup::Setup;
 use strider_firmware::dynamics::{
-    center_of_mass, compute_joint_jacobians, forward_kinematics, frame_drift, frame_jacobian, frame_placement,
+    center_of_mass, centroidal_momentum, compute_joint_jacobians, forward_kinematics, frame_drift, frame_jacobian, frame_placement,
     generalized_gravity, rnea, ReferenceFrame,
 };
 use strider_firmware::scalar::Real;
+use strider_firmware::spatial::Vec3;
+use strider_firmware::stability::s_h::{s_h, ShParams, SupportLeg};
 
 /// What an output of a function is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,7 +51,19 @@ pub struct PointFn {
     pub stance: Vec<usize>,
     /// Clearance bound for the swing feet at this point (m).
     pub clearance: f64,
+    /// Whether this point carries the S_H path constraint of J_s2 (two
+    /// stance feet, `objective.min_s_h > 0`): then the last input is the
+    /// auxiliary parameter `σ` (kg·m²/s).
+    pub s_h: bool,
 }
+
+/// The swing tip's largest speed `v_tip^max` (m/s) in the optimizer's S_H
+/// (the default of [`super::stability`]).
+pub const S_H_V_TIP_MAX: f64 = super::stability::DEFAULT_V_TIP_MAX;
+
+/// Outputs of the S_H path constraint at a point (the two-leg index's terms,
+/// the paper's rule: two before the crossing, one after).
+pub const S_H_ROWS: usize = 2;
 
 impl PointFn {
     /// Kinds of the outputs, in order.
@@ -65,6 +82,9 @@ impl PointFn {
         if s.power.is_some() {
             k.extend(std::iter::repeat_n(Kind::Ineq, 2 * na));
         }
+        if self.s_h {
+            k.extend(std::iter::repeat_n(Kind::Ineq, S_H_ROWS));
+        }
         k.extend((0..INTEGRANDS).map(Kind::Integrand));
         k
     }
@@ -77,7 +97,7 @@ fn sqrt_smooth<T: Real>(x: T, eps: f64) -> T {
 impl Func for PointFn {
     fn n_in(&self) -> usize {
         let s = &self.s;
-        3 * s.model.nv() + s.nu() + s.rows_per_foot() * self.stance.len()
+        3 * s.model.nv() + s.nu() + s.rows_per_foot() * self.stance.len() + usize::from(self.s_h)
     }
 
     fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
@@ -88,7 +108,7 @@ impl Func for PointFn {
         let nr = s.rows_per_foot();
         let (q, v, a) = (&z[..nv], &z[nv..2 * nv], &z[2 * nv..3 * nv]);
         let u = &z[3 * nv..3 * nv + s.nu()];
-        let lam = &z[3 * nv + s.nu()..];
+        let lam = &z[3 * nv + s.nu()..3 * nv + s.nu() + nr * self.stance.len()];
         let zero = T::zero();
         let _ = forward_kinematics(model, data, q, Some(v), None);
         compute_joint_jacobians(model, data);
@@ -176,6 +196,31 @@ impl Func for PointFn {
             let p = strider_firmware::energy::PowerLimit { max_power: T::from_f64(p.max_power) };
             for (k, &i) in s.actuated.iter().enumerate() {
                 out.extend_from_slice(&p.constraint_values(u[k], v[i]));
+            }
+        }
+        if self.s_h {
+            let sigma = z[z.len() - 1];
+            let _ = center_of_mass(model, data);
+            let _ = centroidal_momentum(model, data);
+            // the paper's two-leg rule, as the reported S_H: before the CoM
+            // crosses the support line both terms, after it h_max − h_l alone
+            // (its row then holds the same term twice); the switch is the one
+            // place where the constraint is not smooth
+            let params = ShParams::for_model(model, Vec3::new(T::from_f64(1.0), zero, zero), T::from_f64(S_H_V_TIP_MAX));
+            let legs: Vec<SupportLeg<T>> = self
+                .stance
+                .iter()
+                .filter_map(|&f| {
+                    let leg = crate::sim::indices::quadruped_leg(&s.feet[f])?;
+                    let foot = frame_placement(model, data, s.foot_frames[f]).ok()?.trans;
+                    Some(SupportLeg { leg, foot })
+                })
+                .collect();
+            let terms: Vec<T> = s_h(&legs, data.com, &data.hg, &params).map(|ix| ix.terms().collect()).unwrap_or_default();
+            for r in 0..S_H_ROWS {
+                // an undefined index (feet on one point) leaves the row at −σ
+                let t = terms.get(r).or(terms.last()).copied().unwrap_or(zero);
+                out.push(t - sigma);
             }
         }
         // integrands

@@ -405,7 +405,7 @@ pub fn local_errors(tr: &Transcription, x: &[f64]) -> Vec<Vec<f64>> {
         .iter()
         .enumerate()
         .map(|(p, pv)| {
-            let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: 0.0 };
+            let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: 0.0, s_h: false };
             let kinds = f.kinds();
             let mut start = 0.0;
             (0..pv.n)

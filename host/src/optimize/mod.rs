@@ -182,7 +182,8 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             }
         };
         let _ = fracs;
-        let (tr, x0) = x0.unwrap_or_else(|| unreachable!());
+        let (tr, mut x0) = x0.unwrap_or_else(|| unreachable!());
+        tr.seed_sigma(&mut x0);
         last_x0 = x0.clone();
         let opt = SolveOptions { warm, ..base_opt.clone() };
         let (eq, ineq) = tr.counts();

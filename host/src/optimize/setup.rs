@@ -262,10 +262,14 @@ impl Setup {
         };
         let o = &p.objective;
         if o.min_s_h > 0.0 {
-            return Err(invalid(
-                "objective.min_s_h",
-                "the S_H path constraint is not wired into the transcription yet (needs a quadruped schedule)",
-            ));
+            // S_H (eq. 16) is the quadruped's index: four legs named FL/FR/HL/HR…,
+            // and at least one phase on exactly two of them
+            if p.robot.feet.len() != 4 || p.robot.feet.iter().any(|f| crate::sim::indices::quadruped_leg(f).is_none()) {
+                return Err(invalid("objective.min_s_h", "S_H needs four feet named for the quadruped's legs (FL…, FR…, HL…, HR…)"));
+            }
+            if !p.phases.iter().any(|ph| ph.stance.len() == 2) {
+                return Err(invalid("objective.min_s_h", "no phase has two feet on the ground, where the path constraint applies"));
+            }
         }
         let gvec = model.gravity;
         let g = (gvec.x * gvec.x + gvec.y * gvec.y + gvec.z * gvec.z).sqrt();

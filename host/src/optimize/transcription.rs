@@ -29,6 +29,9 @@ use super::setup::{Setup, SpeedMode};
 
 /// Torque unit of the control variables (N·m).
 pub const U_SCALE: f64 = 50.0;
+
+/// Bound of the J_s2 parameter `σ` (kg·m²/s).
+pub const S_H_BOUND: f64 = 1e3;
 // (the default of `solver.torque_unit`; the transcription uses `s.u_scale`)
 
 /// Variable indices of one phase.
@@ -205,6 +208,9 @@ pub struct Transcription {
     pub hrow: Vec<usize>,
     /// Hessian of the Lagrangian: columns.
     pub hcol: Vec<usize>,
+    /// The auxiliary parameter `σ` of J_s2 (the smallest S_H, kg·m²/s), when
+    /// the objective has one.
+    pub sigma: Option<usize>,
     blocks: Vec<Block>,
     x_first: usize,
     x_last: usize,
@@ -311,6 +317,14 @@ impl Transcription {
             }
             new_feet_of[p] = new;
         }
+        // the auxiliary parameter σ of J_s2 (eq. 17-18), kg·m²/s
+        let sigma = if s.weights[3] > 0.0 {
+            let i = n;
+            push(&mut n, -S_H_BOUND, S_H_BOUND);
+            Some(i)
+        } else {
+            None
+        };
         let last = &phases[np - 1];
         let x_last = last.q(2 * last.n) + s.x_index;
         let x_first = phases[0].q(0) + s.x_index;
@@ -322,7 +336,8 @@ impl Transcription {
             let clearance = s.clearance;
             for j in 0..=2 * pv.n {
                 let sf = pv.s(j);
-                let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: clearance * 4.0 * sf * (1.0 - sf) };
+                let with_s_h = sigma.is_some() && pv.stance.len() == 2;
+                let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: clearance * 4.0 * sf * (1.0 - sf), s_h: with_s_h };
                 let mut inputs = range(pv.q(j), 3 * nv);
                 let k = j / 2;
                 for c in 0..nu {
@@ -334,6 +349,9 @@ impl Transcription {
                 }
                 for r in 0..nr * pv.stance.len() {
                     inputs.push(vec![(pv.q(j) + 3 * nv + r, fs)]);
+                }
+                if let (true, Some(i)) = (with_s_h, sigma) {
+                    inputs.push(one(i));
                 }
                 // Simpson weights on the interval's own duration copy (equal
                 // to the phase duration at a feasible point): keeps the
@@ -544,6 +562,7 @@ impl Transcription {
             jcol,
             hrow,
             hcol,
+            sigma,
             blocks,
             x_first,
             x_last,
@@ -583,6 +602,30 @@ impl Transcription {
             }
         }
         format!("row {row}")
+    }
+
+    /// Set the J_s2 parameter `σ` of `x` (if the objective has one) just
+    /// below the smallest S_H term of the point `x`, so that a start from a
+    /// guess or from a solution of an energy-only problem meets the path
+    /// constraint (eq. 18) with a little slack.
+    pub fn seed_sigma(&self, x: &mut [f64]) {
+        let Some(i) = self.sigma else { return };
+        let e = self.eval(x, false);
+        let mut lo = f64::INFINITY;
+        for b in &self.blocks {
+            let F::Point(f) = &b.f else { continue };
+            if !f.s_h {
+                continue;
+            }
+            let k0 = b.kinds.iter().position(|k| matches!(k, Kind::Integrand(_))).unwrap_or(b.rows.len()) - super::funcs::S_H_ROWS;
+            for &r in &b.rows[k0..k0 + super::funcs::S_H_ROWS] {
+                lo = lo.min(e.g[r] + x[i]);
+            }
+        }
+        drop(e);
+        if lo.is_finite() {
+            x[i] = (lo - 1e-3 * lo.abs()).clamp(-S_H_BOUND, S_H_BOUND);
+        }
     }
 
     /// Intervals of the grid, all phases.
@@ -702,7 +745,14 @@ impl Transcription {
             }
         }
         e.f = (0..INTEGRANDS).map(|t| w[t] * e.integrals[t]).sum();
+        // J_s2: maximize the smallest S_H, σ (eq. 17-18)
+        if let Some(i) = self.sigma {
+            e.f -= self.s.weights[3] * x[i];
+        }
         if deriv {
+            if let Some(i) = self.sigma {
+                e.grad[i] -= self.s.weights[3];
+            }
             for t in 0..INTEGRANDS {
                 if w[t] != 0.0 {
                     for (g, d) in e.grad.iter_mut().zip(&e.dint[t]) {
@@ -972,8 +1022,14 @@ fn point_output_name(f: &PointFn, k: usize) -> String {
         }
         k -= 4 * na;
     }
-    if s.power.is_some() && k < 2 * na {
-        return format!("power limit (eq. 24) of {}", s.actuated_names[k / 2]);
+    if s.power.is_some() {
+        if k < 2 * na {
+            return format!("power limit (eq. 24) of {}", s.actuated_names[k / 2]);
+        }
+        k -= 2 * na;
+    }
+    if f.s_h && k < super::funcs::S_H_ROWS {
+        return format!("S_H path constraint (eq. 18), term {k}");
     }
     format!("output {k}")
 }
