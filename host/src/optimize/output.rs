@@ -297,7 +297,8 @@ pub fn firmware_identity(s: &super::Setup) -> Option<(u32, Vec<&'static str>, Ve
 }
 
 /// Plots of the optimized cycle into `dir`: `heights.svg`/`.png` (hip and
-/// knee heights over the cycle, as in Fig. 3) and `torques.svg`/`.png`.
+/// knee heights over the cycle, as in Fig. 3), `torques.svg`/`.png`, and for
+/// a quadruped `s_h.svg`/`.png` (S_H over the cycle, as in Fig. 4).
 pub fn plot(sol: &Solution, dir: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
     if !font_ready() {
         return Ok(()); // no font on this machine: no plots
@@ -328,6 +329,12 @@ pub fn plot(sol: &Solution, dir: &std::path::Path) -> Result<(), Box<dyn std::er
     let t1 = pts.last().map(|p| p.t).unwrap_or(1.0).max(1e-6);
     for (file, title, ylabel, ser) in [("heights", "vertical positions over the cycle", "z (m)", &series), ("torques", "joint torques", "N·m", &torques)] {
         line_chart(dir, file, title, "t (s)", ylabel, t1, ser)?;
+    }
+    // a quadruped's S_H over the cycle (Fig. 4)
+    let sh = sol.s_h_over_cycle(super::stability::DEFAULT_V_TIP_MAX);
+    if !sh.is_empty() {
+        let ser = [("S_H".to_string(), sh.iter().filter(|x| x.s_h.is_finite()).map(|x| (x.t, x.s_h)).collect())];
+        line_chart(dir, "s_h", "angular-momentum index S_H over the cycle", "t (s)", "kg·m²/s", t1, &ser)?;
     }
     Ok(())
 }

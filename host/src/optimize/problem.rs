@@ -165,8 +165,12 @@ pub struct ObjectiveSpec {
     /// for the FRI of point feet), m²·s.
     #[serde(default)]
     pub postural: f64,
-    /// Weight of the min-max S_H criterion J_s2 (eq. 17-18, auxiliary parameter
-    /// and path constraint); needs two feet on the ground in every phase.
+    /// Weight of the min-max S_H criterion J_s2 (eq. 17-18), (J/m) per
+    /// kg·m²/s: the objective gets `− w σ` with the auxiliary parameter `σ`
+    /// and the path constraint `S_H ≥ σ` at every grid point and interval
+    /// midpoint with exactly two feet down (the paper's two-leg rule,
+    /// `v_tip^max` 0.4 m/s). Needs four feet named for the quadruped's legs
+    /// (FL…, FR…, HL…, HR…) and at least one two-foot phase.
     #[serde(default)]
     pub min_s_h: f64,
     /// Weight of `∫ uᵀu dt` (eq. 24's objective), N²·m²·s.

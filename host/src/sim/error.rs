@@ -94,6 +94,18 @@ pub enum SimError {
         /// The foot of the last event.
         foot: usize,
     },
+    /// A fixed-horizon run (`Simulator::cycle_map`) needed more integration
+    /// steps than its budget: a storm of contact events slower than
+    /// [`SimError::Chatter`]'s window, which would otherwise crawl for minutes.
+    #[error("more than {steps} simulator steps to reach t = {t_end} (at t = {t}): a storm of contact events")]
+    StepBudget {
+        /// Time reached (s).
+        t: f64,
+        /// The horizon (s).
+        t_end: f64,
+        /// The budget.
+        steps: usize,
+    },
     /// The state became NaN or infinite while integrating.
     #[error("the motion diverged (state not finite) at t = {t}")]
     Diverged {

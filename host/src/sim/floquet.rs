@@ -259,15 +259,32 @@ fn embedding_to_tangent<const NB: usize, const NV: usize>(model: &Model<f64, NB,
 }
 
 impl<const NB: usize, const NV: usize> super::Simulator<NB, NV> {
+    /// The step budget of a run over `horizon` seconds: 10 × the steps of
+    /// `dt` it needs plus 100 for events (a gait has a few per foot per
+    /// cycle). It bounds runs on sliding feet, where the general contact path
+    /// takes many short adaptive steps (a stability-weighted trot's replay ran
+    /// for minutes).
+    pub fn step_budget(&self, horizon: f64) -> usize {
+        let dt = self.config().dt.max(1e-9);
+        10 * (horizon / dt).ceil().clamp(0.0, 1e9) as usize + 100
+    }
+
     /// The cycle map of the hybrid simulator: from `(q, v)` at time `t0`, the
-    /// state after `period` seconds (events and impacts included). The
+    /// state after `period` seconds (events and impacts included), or
+    /// [`SimError::StepBudget`] past [`Self::step_budget`] steps. The
     /// simulator's state is replaced.
     pub fn cycle_map(&mut self, q: &[f64], v: &[f64], t0: f64, period: f64) -> CycleResult {
         super::error::check_time("period", period)?;
         self.set_state(t0, q, v)?;
         let t_end = t0 + period;
+        let budget = self.step_budget(period);
+        let mut steps = 0;
         while self.time() < t_end {
             self.step(t_end)?;
+            steps += 1;
+            if steps > budget {
+                return Err(SimError::StepBudget { t: self.time(), t_end, steps: budget });
+            }
         }
         Ok((self.q().to_vec(), self.v().to_vec()))
     }
