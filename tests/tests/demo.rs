@@ -31,12 +31,8 @@ fn optimizer_table_is_uploaded_to_the_emulated_firmware() {
 
 /// The shipped solution, on its own grid.
 fn shipped_solution() -> Solution {
-    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).unwrap();
-    let p = GaitProblem::from_toml(TROT_TOML, "trot").unwrap();
-    let s = Arc::new(Setup::new(&p).unwrap());
-    let tr = Transcription::new(s, &sh.fracs);
-    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
-    Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None }
+    let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).expect("shipped solution parses");
+    sh.solution(&GaitProblem::from_toml(TROT_TOML, "trot").expect("problem parses")).expect("fits its problem")
 }
 
 /// The demo's simulate stage and report on the shipped trot (1–2 s: 40 spans

@@ -6,20 +6,14 @@
 //! largest Floquet multiplier is finite and far above 1 (the open-loop trot is
 //! unstable, as the paper found).
 
-use std::sync::Arc;
-
 use strider_host::demo::{ShippedSolution, TROT_SOLUTION, TROT_TOML};
 use strider_host::optimize::replay::{simulate, span_product_and_direct};
-use strider_host::optimize::{GaitProblem, Setup, SolveOutcome, Solution, Status, Transcription};
+use strider_host::optimize::{GaitProblem, Solution};
 use strider_host::sim::floquet::max_floquet_multiplier;
 
 fn shipped() -> Solution {
     let sh: ShippedSolution = serde_json::from_str(TROT_SOLUTION).expect("shipped solution parses");
-    let p = GaitProblem::from_toml(TROT_TOML, "trot").expect("problem parses");
-    let s = Arc::new(Setup::new(&p).expect("resolves"));
-    let tr = Transcription::new(s, &sh.fracs);
-    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
-    Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None }
+    sh.solution(&GaitProblem::from_toml(TROT_TOML, "trot").expect("problem parses")).expect("fits its problem")
 }
 
 /// Each span between interval midpoints, simulated from the collocated state,

@@ -57,30 +57,9 @@ pub struct OptimizeArgs {
 /// The solution in `file` as a [`optimize::Solution`] of `p` (its variables
 /// without the J_s2 parameter σ, which the warm start seeds).
 fn load_warm(p: &GaitProblem, file: &std::path::Path) -> anyhow::Result<optimize::Solution> {
-    let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let sh: crate::demo::ShippedSolution = serde_json::from_str(&text).with_context(|| format!("{}", file.display()))?;
     let mut base = p.clone();
     base.objective.min_s_h = 0.0;
-    let s = std::sync::Arc::new(optimize::Setup::new(&base)?);
-    let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
-    let fracs = if sh.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { sh.fracs.clone() };
-    let tr = optimize::Transcription::new(s, &fracs);
-    anyhow::ensure!(
-        sh.x.len() == tr.n,
-        "{}: {} variables, but this problem on its grid has {} (same robot, schedule and grid needed)",
-        file.display(),
-        sh.x.len(),
-        tr.n
-    );
-    let outcome = optimize::SolveOutcome {
-        status: optimize::Status::Optimal,
-        x: sh.x.clone(),
-        objective: 0.0,
-        iterations: 0,
-        seconds: 0.0,
-        detail: sh.generator.clone(),
-    };
-    Ok(optimize::Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None })
+    crate::demo::ShippedSolution::load(file)?.solution(&base).with_context(|| format!("--warm {}", file.display()))
 }
 
 /// Write the outputs of a solution into `dir`.

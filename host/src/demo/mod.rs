@@ -131,28 +131,42 @@ fn default_backend() -> &'static str {
     }
 }
 
+impl ShippedSolution {
+    /// This solution as a [`Solution`] of `p` on its own grid (uniform if the
+    /// file has none): an error if `p` transcribes to another number of
+    /// variables (another robot, schedule or grid).
+    pub fn solution(&self, p: &GaitProblem) -> anyhow::Result<Solution> {
+        let s = std::sync::Arc::new(optimize::Setup::new(p)?);
+        let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
+        let fracs = if self.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { self.fracs.clone() };
+        let tr = Transcription::new(s, &fracs);
+        anyhow::ensure!(
+            self.variables == tr.n && self.x.len() == tr.n,
+            "the solution has {} variables, the transcription of `{}` on its grid {} (same robot, schedule and grid needed)",
+            self.x.len(),
+            p.name,
+            tr.n
+        );
+        let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone() };
+        Ok(Solution { tr, x: self.x.clone(), stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None })
+    }
+
+    /// Read a solution file (JSON).
+    pub fn load(file: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}", file.display()))
+    }
+}
+
 /// The shipped solution as a [`Solution`] on `p`'s grid, for a warm start.
 fn shipped(p: &GaitProblem, file: Option<&Path>) -> anyhow::Result<Solution> {
     let sh: ShippedSolution = match file {
-        Some(f) => {
-            let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            serde_json::from_str(&text).with_context(|| format!("{}", f.display()))?
-        }
+        Some(f) => ShippedSolution::load(f)?,
         None => serde_json::from_str(TROT_SOLUTION).context("examples/quadruped-trot-demo-solution.json")?,
     };
-    let s = std::sync::Arc::new(optimize::Setup::new(p)?);
-    let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
-    let fracs = if sh.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { sh.fracs.clone() };
-    let tr = Transcription::new(s, &fracs);
-    if sh.variables != tr.n || sh.x.len() != tr.n {
-        anyhow::bail!(
-            "the shipped solution has {} variables, the transcription {}: refresh it with `strider demo --backend ipopt --start guess --write-solution examples/quadruped-trot-demo-solution.json` (a build with --features ipopt)",
-            sh.x.len(),
-            tr.n
-        );
-    }
-    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: sh.generator.clone() };
-    Ok(Solution { tr, x: sh.x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None })
+    sh.solution(p).context(
+        "refresh the shipped solution with `strider demo --backend ipopt --start guess --write-solution examples/quadruped-trot-demo-solution.json` (a build with --features ipopt)",
+    )
 }
 
 /// Run the demo; `log` gets a line per step.

@@ -211,7 +211,7 @@ impl Func for PointFn {
                 .stance
                 .iter()
                 .filter_map(|&f| {
-                    let leg = crate::sim::indices::quadruped_leg(&s.feet[f])?;
+                    let leg = (*s.legs.get(f)?)?;
                     let foot = frame_placement(model, data, s.foot_frames[f]).ok()?.trans;
                     Some(SupportLeg { leg, foot })
                 })

@@ -244,15 +244,9 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let mut whole_cycle_error = None;
     let mut run = |dev: &mut f64, traj: &mut crate::sim::Trajectory| -> Result<(), crate::sim::SimError> {
         sim.set_state(0.0, &q0, &v0)?;
-        let (budget, mut steps) = (sim.step_budget(period), 0);
+        let mut budget = (sim.step_budget(period), 0);
         for p in pts.iter().skip(1) {
-            while sim.time() < p.t - 1e-12 {
-                sim.step(p.t)?;
-                steps += 1;
-                if steps > budget {
-                    return Err(crate::sim::SimError::StepBudget { t: sim.time(), t_end: period, steps: budget });
-                }
-            }
+            sim.step_to(p.t, 1e-12, &mut budget)?;
             for &i in &s.actuated {
                 *dev = dev.max((sim.q()[i] - p.q[i]).abs());
             }

@@ -26,6 +26,8 @@ pub struct Setup {
     pub builtin: Option<String>,
     /// Foot names.
     pub feet: Vec<String>,
+    /// The quadruped leg of each foot, by its name (FL…, FR…, HL…, HR…), for S_H.
+    pub legs: Vec<Option<strider_firmware::stability::s_h::Leg>>,
     /// Foot frame indices.
     pub foot_frames: Vec<usize>,
     /// The world axes (0 = x, 1 = y, 2 = z) a point contact constrains: x, z for a planar robot.
@@ -274,6 +276,7 @@ impl Setup {
         let gvec = model.gravity;
         let g = (gvec.x * gvec.x + gvec.y * gvec.y + gvec.z * gvec.z).sqrt();
         Ok(Setup {
+            legs: p.robot.feet.iter().map(|f| crate::sim::indices::quadruped_leg(f)).collect(),
             builtin: p.robot.builtin.clone(),
             u_scale: p.solver.torque_unit,
             mass: model.total_mass(),

@@ -276,16 +276,22 @@ impl<const NB: usize, const NV: usize> super::Simulator<NB, NV> {
     pub fn cycle_map(&mut self, q: &[f64], v: &[f64], t0: f64, period: f64) -> CycleResult {
         super::error::check_time("period", period)?;
         self.set_state(t0, q, v)?;
-        let t_end = t0 + period;
-        let budget = self.step_budget(period);
-        let mut steps = 0;
-        while self.time() < t_end {
+        let mut budget = (self.step_budget(period), 0);
+        self.step_to(t0 + period, 0.0, &mut budget)?;
+        Ok((self.q().to_vec(), self.v().to_vec()))
+    }
+
+    /// Step to `t_end` (done within `slack` seconds of it) against a step
+    /// budget `(limit, steps taken so far)` shared by the calls of one run:
+    /// [`SimError::StepBudget`] past it.
+    pub fn step_to(&mut self, t_end: f64, slack: f64, budget: &mut (usize, usize)) -> Result<(), SimError> {
+        while self.time() < t_end - slack {
             self.step(t_end)?;
-            steps += 1;
-            if steps > budget {
-                return Err(SimError::StepBudget { t: self.time(), t_end, steps: budget });
+            budget.1 += 1;
+            if budget.1 > budget.0 {
+                return Err(SimError::StepBudget { t: self.time(), t_end, steps: budget.0 });
             }
         }
-        Ok((self.q().to_vec(), self.v().to_vec()))
+        Ok(())
     }
 }
