@@ -218,3 +218,14 @@ impl PtyFirmware {
         }
     }
 }
+
+/// The gradient of the Lagrangian `σ ∇f + Jᵀλ` of a transcription at `x`
+/// (for checking its exact Hessian against differences of it).
+pub fn lagrangian_gradient(tr: &strider_host::optimize::Transcription, x: &[f64], sigma: f64, lam: &[f64]) -> Vec<f64> {
+    let e = tr.eval(x, true);
+    let mut g: Vec<f64> = e.grad.iter().map(|v| sigma * v).collect();
+    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
+        g[c] += lam[r] * e.jac[k];
+    }
+    g
+}

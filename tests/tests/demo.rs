@@ -16,7 +16,7 @@ fn guess_solution() -> Solution {
     let tr = Transcription::new(s, &guess::uniform(&[1.0], p.grid.intervals));
     let x = guess::heuristic(&tr, &guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch });
     let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
-    Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None }
+    Solution::at(tr, x, outcome)
 }
 
 #[test]
@@ -81,14 +81,8 @@ fn shipped_solution_solves_the_shipped_problem() {
     assert_eq!(tr.phases.iter().map(|pv| pv.n).sum::<usize>(), p.grid.intervals);
     let (viol, row) = tr.max_violation(&sh.x);
     assert!(viol < 1e-6, "max violation {viol:e} at {:?}", row.map(|r| tr.row_name(r)));
-    let sol = Solution {
-        x: sh.x.clone(),
-        outcome: SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() },
-        tr,
-        stages: Vec::new(),
-        eval_seconds: 0.0,
-        margin: None,
-    };
+    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
+    let sol = Solution::at(tr, sh.x.clone(), outcome);
     let r = sol.report("shipped");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
     assert!(r.energy_per_meter > 0.0 && r.energy_per_meter.is_finite(), "{}", r.energy_per_meter);

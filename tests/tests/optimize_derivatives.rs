@@ -56,15 +56,7 @@ fn jacobian_matches_finite_differences() {
     eprintln!("jacobian vs central differences: worst relative error {worst:.2e}, gradient {worst_g:.2e}");
 }
 
-/// `σ ∇f + Jᵀλ` at `x`.
-fn lagrangian_gradient(tr: &Transcription, x: &[f64], sigma: f64, lam: &[f64]) -> Vec<f64> {
-    let e = tr.eval(x, true);
-    let mut g: Vec<f64> = e.grad.iter().map(|v| sigma * v).collect();
-    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
-        g[c] += lam[r] * e.jac[k];
-    }
-    g
-}
+use strider_tests::lagrangian_gradient;
 
 #[test]
 fn hessian_matches_finite_differences() {

@@ -56,7 +56,7 @@ fn guess_report_and_gait_table() {
         assert!(*xi >= tr.xl[i] - 1e-12 && *xi <= tr.xu[i] + 1e-12, "guess outside the bounds at {i}");
     }
     let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
-    let sol = Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None };
+    let sol = Solution::at(tr, x, outcome);
     let r = sol.report("guess");
     let v = serde_json::to_value(&r).unwrap();
     for key in [

@@ -102,7 +102,7 @@ fn quadruped_gait_table_is_accepted_by_the_firmware_link() {
     let tr = transcribe(&p);
     let x = heuristic(&tr, &p);
     let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
-    let sol = Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None };
+    let sol = Solution::at(tr, x, outcome);
     let table = sol.gait_table();
     assert_eq!(table.model_hash, fq::QUADRUPED.hash());
     let names: Vec<&str> = table.joints.iter().map(|j| j.name.as_str()).collect();
@@ -192,7 +192,7 @@ fn torque_unit_is_checked_and_scales_the_controls() {
         let tr = transcribe(&p);
         let x = heuristic(&tr, &p);
         let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
-        let sol = Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None };
+        let sol = Solution::at(tr, x, outcome);
         torques.push(sol.trajectory(false)[2].u.clone());
     }
     for (a, b) in torques[0].iter().zip(&torques[1]) {

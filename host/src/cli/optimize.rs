@@ -1,6 +1,6 @@
 //! `strider optimize PROBLEM.toml --out DIR`: solve a gait problem and write
 //! `report.json`, `gait.json` (the gait table, [`crate::gait`] format),
-//! `trajectory.json` and plots.
+//! `trajectory.json`, `solution.json` (the start of a `--warm` solve) and plots.
 
 use std::path::PathBuf;
 
@@ -27,6 +27,10 @@ pub struct OptimizeArgs {
     /// `--backend`, `--hessian`, `--option`.
     #[command(flatten)]
     pub solver: SolverOverrides,
+    /// Override the problem's dynamics (`dynamics.reduced`): `full` (the
+    /// contact DAE) or `reduced` (the ODE in the independent states, Sect. 2.4).
+    #[arg(long, value_parser = ["full", "reduced"])]
+    pub dynamics: Option<String>,
     /// Robustness study: solve from the heuristic guess, then from `N` random
     /// perturbations of it, and count the solves that reach the same optimum
     /// (converged, objective within 1 %). Writes `perturb.json` in `--out`.
@@ -46,8 +50,8 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub simulate: bool,
     /// Start from this solution file (the format of
-    /// `examples/quadruped-trot-demo-solution.json`, written by `strider demo
-    /// --write-solution`) instead of the heuristic guess: a solution of a
+    /// `examples/quadruped-trot-demo-solution.json`: the `solution.json` that
+    /// `strider optimize` writes, or `strider demo --write-solution`) instead of the heuristic guess: a solution of a
     /// problem with this robot, schedule and grid, e.g. the energy-optimal
     /// gait as the start of a stability-weighted one.
     #[arg(long, value_name = "FILE")]
@@ -62,13 +66,17 @@ fn load_warm(p: &GaitProblem, file: &std::path::Path) -> anyhow::Result<optimize
     crate::demo::ShippedSolution::load(file)?.solution(&base).with_context(|| format!("--warm {}", file.display()))
 }
 
-/// Write the outputs of a solution into `dir`.
+/// Write the outputs of a solution into `dir`: `report.json`,
+/// `trajectory.json`, `solution.json` (for `--warm`), `gait.json` and plots.
 pub fn write_outputs(sol: &optimize::Solution, name: &str, dir: &std::path::Path) -> anyhow::Result<optimize::output::Report> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let report = sol.report(name);
     std::fs::write(dir.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     let traj = sol.trajectory(true);
     std::fs::write(dir.join("trajectory.json"), serde_json::to_string(&traj)?)?;
+    let generator = format!("strider optimize (status {}, {} iterations)", report.status, report.iterations);
+    let file = crate::demo::ShippedSolution::of(sol, generator, name);
+    std::fs::write(dir.join("solution.json"), serde_json::to_string(&file)?)?;
     let table = sol.gait_table();
     table.save_json(dir.join("gait.json")).context("writing gait.json")?;
     if let Err(e) = table.validate() {
@@ -86,6 +94,9 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         p.grid.refine_from.retain(|&m| m < n);
     }
     a.solver.apply(&mut p.solver)?;
+    if let Some(d) = &a.dynamics {
+        p.dynamics.reduced = d == "reduced";
+    }
     if !a.quiet {
         p.solver.print_level = p.solver.print_level.max(5);
     }

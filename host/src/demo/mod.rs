@@ -136,7 +136,8 @@ impl ShippedSolution {
     /// file has none): an error if `p` transcribes to another number of
     /// variables (another robot, schedule or grid).
     pub fn solution(&self, p: &GaitProblem) -> anyhow::Result<Solution> {
-        let s = std::sync::Arc::new(optimize::Setup::new(p)?);
+        // a solution is in full coordinates, also of a reduced-dynamics problem
+        let s = std::sync::Arc::new(optimize::Setup::new(p)?.full());
         let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
         let fracs = if self.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { self.fracs.clone() };
         let tr = Transcription::new(s, &fracs);
@@ -148,7 +149,18 @@ impl ShippedSolution {
             tr.n
         );
         let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone() };
-        Ok(Solution { tr, x: self.x.clone(), stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None })
+        Ok(Solution::at(tr, self.x.clone(), outcome))
+    }
+
+    /// The file of a solution (its full-coordinate point and grid).
+    pub fn of(sol: &Solution, generator: String, problem: &str) -> Self {
+        ShippedSolution {
+            generator,
+            problem: problem.to_string(),
+            variables: sol.tr.n,
+            x: sol.x.clone(),
+            fracs: sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect(),
+        }
     }
 
     /// Read a solution file (JSON).
@@ -213,13 +225,11 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     };
     let report = crate::cli::optimize::write_outputs(&sol, &p.name, &o.out.join("optimize"))?;
     if let Some(path) = &o.write_solution {
-        let sh = ShippedSolution {
-            generator: format!("strider demo --backend {} (status {}, {} iterations)", p.solver.backend, report.status, report.iterations),
-            problem: p.name.clone(),
-            variables: sol.tr.n,
-            x: sol.x.clone(),
-            fracs: sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect(),
-        };
+        let sh = ShippedSolution::of(
+            &sol,
+            format!("strider demo --backend {} (status {}, {} iterations)", p.solver.backend, report.status, report.iterations),
+            &p.name,
+        );
         std::fs::write(path, serde_json::to_string(&sh)?).with_context(|| format!("writing {}", path.display()))?;
     }
     let t_opt = t.elapsed().as_secs_f64();

@@ -16,6 +16,7 @@
 //! * [`RateFn`]: control-rate bounds (eq. 8).
 //! * [`LinFn`]: linear rows (continuity, periodicity eq. 2, speed).
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use super::ad::{Func, Ws};
@@ -27,6 +28,11 @@ use strider_firmware::dynamics::{
 use strider_firmware::scalar::Real;
 use strider_firmware::spatial::Vec3;
 use strider_firmware::stability::s_h::{s_h, ShParams, SupportLeg};
+
+/// The robot model in scalar `T`.
+type RModel<T> = strider_firmware::model::Model<T, { crate::robots::NB }, { crate::robots::NV }>;
+/// Its workspace.
+type RData<T> = strider_firmware::model::Data<T, { crate::robots::NB }, { crate::robots::NV }>;
 
 /// What an output of a function is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,28 +71,128 @@ pub const S_H_V_TIP_MAX: f64 = super::stability::DEFAULT_V_TIP_MAX;
 /// the paper's rule: two before the crossing, one after).
 pub const S_H_ROWS: usize = 2;
 
+/// Where each group of a [`PointFn`]'s outputs lies (ranges into its outputs).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PointLayout {
+    /// Dynamics residual: `nv` rows (RNEA), or with the reduced dynamics the
+    /// independent accelerations `q̈₁ − f(q₁, q̇₁, u)`.
+    pub dynamics: Range<usize>,
+    /// Contact acceleration of each stance foot (full DAE only).
+    pub contact: Range<usize>,
+    /// Friction cones (eq. 5): 2 per stance foot (planar) or 1 (3-D).
+    pub friction: Range<usize>,
+    /// Clearance of each swing foot (eq. 4).
+    pub clearance: Range<usize>,
+    /// Torque-speed line (eq. 9): 4 per actuated joint.
+    pub line: Range<usize>,
+    /// Power limit (eq. 24): 2 per actuated joint.
+    pub power: Range<usize>,
+    /// S_H path constraint (eq. 18).
+    pub s_h: Range<usize>,
+    /// Reduced dynamics: the unilateral contact (eq. 6), each stance foot's
+    /// normal force `≥ 0` (a variable bound in the full DAE).
+    pub normal: Range<usize>,
+    /// Reduced dynamics: position then velocity bounds of the dependent
+    /// joints (2 rows each: `x − lo`, `hi − x`), stance foot by foot.
+    pub joint_bounds: Range<usize>,
+    /// Reduced dynamics: each stance leg's reach margin (Sect. 2.4's monitor).
+    pub reach: Range<usize>,
+    /// The objective integrands.
+    pub integrands: Range<usize>,
+}
+
 impl PointFn {
-    /// Kinds of the outputs, in order.
-    pub fn kinds(&self) -> Vec<Kind> {
+    /// Positions, velocities and accelerations per point: `nv`, or the
+    /// independent ones with the reduced dynamics.
+    pub fn nx(&self) -> usize {
+        if self.s.reduced.is_some() {
+            self.s.independent(&self.stance).len()
+        } else {
+            self.s.model.nv()
+        }
+    }
+
+    /// The output groups.
+    pub fn layout(&self) -> PointLayout {
         let s = &self.s;
-        let nv = s.model.nv();
+        let ns = self.stance.len();
         let nr = s.rows_per_foot();
         let na = s.actuated.len();
-        let mut k = vec![Kind::Eq; nv + nr * self.stance.len()];
-        let fric = if nr == 2 { 2 } else { 1 };
-        k.extend(std::iter::repeat_n(Kind::Ineq, fric * self.stance.len()));
-        k.extend(std::iter::repeat_n(Kind::Ineq, s.feet.len() - self.stance.len()));
-        if s.line.is_some() {
-            k.extend(std::iter::repeat_n(Kind::Ineq, 4 * na));
+        let red = s.reduced.is_some();
+        let mut k = 0;
+        let mut next = |n: usize| {
+            k += n;
+            k - n..k
+        };
+        PointLayout {
+            dynamics: next(self.nx()),
+            contact: next(if red { 0 } else { nr * ns }),
+            friction: next(if nr == 2 { 2 } else { 1 } * ns),
+            clearance: next(s.feet.len() - ns),
+            line: next(if s.line.is_some() { 4 * na } else { 0 }),
+            power: next(if s.power.is_some() { 2 * na } else { 0 }),
+            s_h: next(if self.s_h { S_H_ROWS } else { 0 }),
+            normal: next(if red { ns } else { 0 }),
+            joint_bounds: next(if red { 12 * ns } else { 0 }),
+            reach: next(if red { ns } else { 0 }),
+            integrands: next(INTEGRANDS),
         }
-        if s.power.is_some() {
-            k.extend(std::iter::repeat_n(Kind::Ineq, 2 * na));
-        }
-        if self.s_h {
-            k.extend(std::iter::repeat_n(Kind::Ineq, S_H_ROWS));
-        }
+    }
+
+    /// Kinds of the outputs, in order.
+    pub fn kinds(&self) -> Vec<Kind> {
+        let l = self.layout();
+        let mut k = vec![Kind::Eq; l.contact.end];
+        k.resize(l.integrands.start, Kind::Ineq);
         k.extend((0..INTEGRANDS).map(Kind::Integrand));
         k
+    }
+
+    /// The name of output `k`.
+    pub fn output_name(&self, k: usize) -> String {
+        let s = &self.s;
+        let l = self.layout();
+        let swing: Vec<usize> = (0..s.feet.len()).filter(|x| !self.stance.contains(x)).collect();
+        let foot = |i: usize| s.feet.get(self.stance.get(i).copied().unwrap_or(0)).cloned().unwrap_or_default();
+        let joint = |i: usize| s.actuated_names.get(i).cloned().unwrap_or_default();
+        let nr = s.rows_per_foot();
+        let fric = if nr == 2 { 2 } else { 1 };
+        let ind = s.independent(&self.stance);
+        if l.dynamics.contains(&k) {
+            let dof = ind.get(k).copied().unwrap_or(k);
+            return format!("dynamics residual (dof {dof})");
+        }
+        if l.contact.contains(&k) {
+            return format!("contact acceleration of {}", foot((k - l.contact.start) / nr));
+        }
+        if l.friction.contains(&k) {
+            return format!("friction cone of {}", foot((k - l.friction.start) / fric));
+        }
+        if l.clearance.contains(&k) {
+            return format!("clearance of {}", s.feet.get(swing[k - l.clearance.start]).cloned().unwrap_or_default());
+        }
+        if l.line.contains(&k) {
+            return format!("torque-speed line (eq. 9) of {}", joint((k - l.line.start) / 4));
+        }
+        if l.power.contains(&k) {
+            return format!("power limit (eq. 24) of {}", joint((k - l.power.start) / 2));
+        }
+        if l.s_h.contains(&k) {
+            return format!("S_H path constraint (eq. 18), term {}", k - l.s_h.start);
+        }
+        if l.normal.contains(&k) {
+            return format!("normal force of {} (unilateral contact, eq. 6)", foot(k - l.normal.start));
+        }
+        if l.joint_bounds.contains(&k) {
+            let r = k - l.joint_bounds.start;
+            let (what, r) = if r < 6 * self.stance.len() { ("position", r) } else { ("velocity", r - 6 * self.stance.len()) };
+            let side = if r % 2 == 0 { "lower" } else { "upper" };
+            return format!("dependent joint {what} bound ({side}) of {}, joint {}", foot(r / 6), (r / 2) % 3);
+        }
+        if l.reach.contains(&k) {
+            return format!("leg reach of {}", foot(k - l.reach.start));
+        }
+        format!("output {k}")
     }
 }
 
@@ -97,10 +203,15 @@ fn sqrt_smooth<T: Real>(x: T, eps: f64) -> T {
 impl Func for PointFn {
     fn n_in(&self) -> usize {
         let s = &self.s;
-        3 * s.model.nv() + s.nu() + s.rows_per_foot() * self.stance.len() + usize::from(self.s_h)
+        // full DAE: the contact forces; reduced: the contact points (x, y)
+        let per_foot = if s.reduced.is_some() { 2 } else { s.rows_per_foot() };
+        3 * self.nx() + s.nu() + per_foot * self.stance.len() + usize::from(self.s_h)
     }
 
     fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
+        if self.s.reduced.is_some() {
+            return super::reduced::point_eval(self, ws, z, out);
+        }
         let s = &self.s;
         let (model, data) = (&ws.model, &mut *ws.data);
         let nv = model.nv();
@@ -115,8 +226,6 @@ impl Func for PointFn {
         let mut res = [zero; crate::robots::NV];
         let mut acc = Vec::with_capacity(nr * self.stance.len());
         let mut jf = [[zero; crate::robots::NV]; 6];
-        let mut cop_num = zero;
-        let mut cop_den = T::from_f64(1.0);
         for (si, &f) in self.stance.iter().enumerate() {
             let frame = s.foot_frames[f];
             let _ = frame_jacobian(model, data, frame, ReferenceFrame::LocalWorldAligned, &mut jf);
@@ -138,19 +247,7 @@ impl Func for PointFn {
                     res[c] -= jf[4][c] * tau;
                 }
             }
-            if s.weights[2] > 0.0 {
-                let p = frame_placement(model, data, frame).map(|m| m.trans.x).unwrap_or(zero);
-                let lz = lam[si * nr + s.normal_row()];
-                cop_num += lz * p;
-                cop_den += lz;
-            }
         }
-        let com_x = if s.weights[2] > 0.0 && !self.stance.is_empty() {
-            let _ = center_of_mass(model, data);
-            data.com.x
-        } else {
-            zero
-        };
         let _ = rnea(model, data, q, Some(v), Some(a));
         for c in 0..nv {
             res[c] += data.tau[c];
@@ -160,7 +257,24 @@ impl Func for PointFn {
         }
         out.extend_from_slice(&res[..nv]);
         out.extend_from_slice(&acc);
-        // friction (eq. 5); the normal force's sign is a variable bound
+        let sigma = if self.s_h { z[z.len() - 1] } else { zero };
+        self.path_rows(model, data, v, u, lam, sigma, out);
+        self.integrands(model, data, v, u, lam, out);
+    }
+}
+
+impl PointFn {
+    /// The path constraints after the dynamics (friction, clearance, line,
+    /// power, S_H) at the kinematics left in `data` (positions of `q`),
+    /// with the full velocity `v`, controls `u` (N·m) and the stance feet's
+    /// contact forces `lam` (N, [`Setup::contact_axes`] rows per foot).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn path_rows<T: Real>(&self, model: &RModel<T>, data: &mut RData<T>, v: &[T], u: &[T], lam: &[T], sigma: T, out: &mut Vec<T>) {
+        let s = &self.s;
+        let nr = s.rows_per_foot();
+        let zero = T::zero();
+        // friction (eq. 5); the normal force's sign is a variable bound (with
+        // the reduced dynamics, a row of its own: `PointLayout::normal`)
         let mu = T::from_f64(s.mu);
         let nrow = s.normal_row();
         for si in 0..self.stance.len() {
@@ -199,7 +313,6 @@ impl Func for PointFn {
             }
         }
         if self.s_h {
-            let sigma = z[z.len() - 1];
             let _ = center_of_mass(model, data);
             let _ = centroidal_momentum(model, data);
             // the paper's two-leg rule, as the reported S_H: before the CoM
@@ -223,7 +336,13 @@ impl Func for PointFn {
                 out.push(t - sigma);
             }
         }
-        // integrands
+    }
+
+    /// The objective integrands (Joule power, |mechanical power|, the
+    /// postural index's CoM–CoP distance², uᵀu) at the kinematics in `data`.
+    pub(crate) fn integrands<T: Real>(&self, model: &RModel<T>, data: &mut RData<T>, v: &[T], u: &[T], lam: &[T], out: &mut Vec<T>) {
+        let s = &self.s;
+        let zero = T::zero();
         let mut joule = zero;
         if let Some(m) = &s.motor {
             let m = strider_firmware::energy::MotorGear {
@@ -243,7 +362,21 @@ impl Func for PointFn {
         for &uk in u {
             usq += uk * uk;
         }
-        let post = if self.stance.is_empty() { zero } else { (com_x - cop_num / cop_den).sq() };
+        let post = if s.weights[2] > 0.0 && !self.stance.is_empty() {
+            // the CoP of the normal forces against the CoM, along x
+            let nr = s.rows_per_foot();
+            let (mut num, mut den) = (zero, T::from_f64(1.0));
+            for (si, &f) in self.stance.iter().enumerate() {
+                let p = frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans.x).unwrap_or(zero);
+                let lz = lam[si * nr + s.normal_row()];
+                num += lz * p;
+                den += lz;
+            }
+            let _ = center_of_mass(model, data);
+            (data.com.x - num / den).sq()
+        } else {
+            zero
+        };
         out.push(joule);
         out.push(power);
         out.push(post);
@@ -368,33 +501,47 @@ impl Func for ImpactFn {
         3 * self.s.model.nv() + self.s.rows_per_foot() * self.feet.len()
     }
     fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
-        let s = &self.s;
-        let (model, data) = (&ws.model, &mut *ws.data);
-        let nv = model.nv();
-        let nr = s.rows_per_foot();
-        let q = &z[..nv];
+        let nv = ws.model.nv();
         let mut dv = [T::zero(); crate::robots::NV];
         for i in 0..nv {
             dv[i] = z[2 * nv + i] - z[nv + i];
         }
-        let lam = &z[3 * nv..];
-        let _ = generalized_gravity(model, data, q);
-        let g: Vec<T> = data.g[..nv].to_vec();
-        let _ = rnea(model, data, q, None, Some(&dv[..nv]));
-        let mut res: Vec<T> = (0..nv).map(|i| data.tau[i] - g[i]).collect();
-        let _ = forward_kinematics(model, data, q, None, None);
-        compute_joint_jacobians(model, data);
-        let mut jf = [[T::zero(); crate::robots::NV]; 6];
-        for (si, &f) in self.feet.iter().enumerate() {
-            let _ = frame_jacobian(model, data, s.foot_frames[f], ReferenceFrame::LocalWorldAligned, &mut jf);
-            for (r, &ax) in s.contact_axes.iter().enumerate() {
-                for c in 0..nv {
-                    res[c] -= jf[ax][c] * lam[si * nr + r];
-                }
+        impact_residual(&self.s, &self.feet, &ws.model, &mut ws.data, &z[..nv], &dv[..nv], &z[3 * nv..], out);
+    }
+}
+
+/// The impact residual (eq. 7) `M(q) Δv − Σ Jᵀ Λ` at `q` for the velocity
+/// jump `dv` and the impulses `lam` (N·s, [`Setup::contact_axes`] rows per
+/// foot of `feet`): `nv` rows into `out`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn impact_residual<T: Real>(
+    s: &Setup,
+    feet: &[usize],
+    model: &RModel<T>,
+    data: &mut RData<T>,
+    q: &[T],
+    dv: &[T],
+    lam: &[T],
+    out: &mut Vec<T>,
+) {
+    let nv = model.nv();
+    let nr = s.rows_per_foot();
+    let _ = generalized_gravity(model, data, q);
+    let g: Vec<T> = data.g[..nv].to_vec();
+    let _ = rnea(model, data, q, None, Some(dv));
+    let mut res: Vec<T> = (0..nv).map(|i| data.tau[i] - g[i]).collect();
+    let _ = forward_kinematics(model, data, q, None, None);
+    compute_joint_jacobians(model, data);
+    let mut jf = [[T::zero(); crate::robots::NV]; 6];
+    for (si, &f) in feet.iter().enumerate() {
+        let _ = frame_jacobian(model, data, s.foot_frames[f], ReferenceFrame::LocalWorldAligned, &mut jf);
+        for (r, &ax) in s.contact_axes.iter().enumerate() {
+            for c in 0..nv {
+                res[c] -= jf[ax][c] * lam[si * nr + r];
             }
         }
-        out.extend_from_slice(&res);
     }
+    out.extend_from_slice(&res);
 }
 
 /// Linear rows `Σ c·z` over its inputs (`rows[r] = [(input, coefficient)]`) plus a constant.

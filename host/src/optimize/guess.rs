@@ -40,7 +40,7 @@ pub fn speed_and_step(s: &Setup, p: &GuessParams) -> (f64, f64) {
     (v, d)
 }
 
-fn standing(s: &Setup) -> Vec<f64> {
+pub(crate) fn standing(s: &Setup) -> Vec<f64> {
     let nv = s.model.nv();
     if s.model.name.as_str() == "biped" && nv == 7 {
         return crate::robots::biped::standing_configuration().to_vec();

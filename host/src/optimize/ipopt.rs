@@ -72,6 +72,10 @@ extern "C" {
 struct User<'a> {
     nlp: &'a dyn SparseNlp,
     iterations: std::cell::Cell<usize>,
+    /// The wall-clock end of the solve (`solver.max_seconds`): IPOPT 3.11's
+    /// own limit is on CPU time, which the multi-threaded Hessian spends
+    /// faster than the clock.
+    deadline: Instant,
 }
 
 type Intermediate = extern "C" fn(
@@ -103,8 +107,10 @@ extern "C" fn intermediate(
     _ls: Index,
     u: *mut c_void,
 ) -> Bool {
-    user(u).iterations.set(iter.max(0) as usize);
-    1
+    let u = user(u);
+    u.iterations.set(iter.max(0) as usize);
+    // false: stop (IPOPT's status 5, user requested stop)
+    (Instant::now() < u.deadline) as Bool
 }
 
 fn user<'a>(p: *mut c_void) -> &'a User<'a> {
@@ -263,7 +269,9 @@ impl NlpSolver for Ipopt {
             AddIpoptStrOption(p, cs("mu_strategy").into_raw(), cs(mu).into_raw());
             AddIpoptNumOption(p, cs("tol").into_raw(), opt.tol);
             AddIpoptNumOption(p, cs("constr_viol_tol").into_raw(), opt.constr_tol);
-            AddIpoptNumOption(p, cs("max_cpu_time").into_raw(), opt.max_seconds);
+            // the limit is the wall clock (the intermediate callback); CPU
+            // time only as a backstop, for a solve on every core
+            AddIpoptNumOption(p, cs("max_cpu_time").into_raw(), opt.max_seconds * 8.0);
             AddIpoptIntOption(p, cs("max_iter").into_raw(), opt.max_iter as Index);
             AddIpoptIntOption(p, cs("print_level").into_raw(), opt.print_level.min(12) as Index);
             if opt.warm {
@@ -288,7 +296,8 @@ impl NlpSolver for Ipopt {
         let mut mg = vec![0.0; m];
         let mut ml = vec![0.0; n];
         let mut mu = vec![0.0; n];
-        let u = User { nlp, iterations: std::cell::Cell::new(0) };
+        let deadline = t0 + std::time::Duration::from_secs_f64(opt.max_seconds.clamp(0.0, 1e9));
+        let u = User { nlp, iterations: std::cell::Cell::new(0), deadline };
         // SAFETY: all buffers have the sizes IPOPT expects; `u` outlives the call.
         let code = unsafe {
             let r = IpoptSolve(
@@ -312,7 +321,8 @@ impl NlpSolver for Ipopt {
             // a failed restoration is not a proof of infeasibility: the 30 m/min
             // walk on 100 intervals ended there with a violation of 1e-8
             -2 => Status::Failed("restoration failed".into()),
-            -1 | -4 => Status::Limit,
+            // iterations, CPU time, or the wall clock (5, from the callback)
+            -1 | -4 | 5 => Status::Limit,
             c => Status::Failed(format!("IPOPT status {c}")),
         };
         // IPOPT 3.11 leaves the objective unset on some exits (the CPU-time

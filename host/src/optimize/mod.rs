@@ -25,6 +25,7 @@ pub mod guess;
 pub mod ipopt;
 pub mod output;
 pub mod problem;
+pub mod reduced;
 pub mod replay;
 pub mod setup;
 pub mod solver;
@@ -89,6 +90,26 @@ pub struct Solution {
     /// The actuator-margin verdict, when the last grid did not converge and
     /// the problem has actuator limits ([`feasibility`]).
     pub margin: Option<feasibility::Margin>,
+    /// The size of the NLP of the last stage (with the reduced dynamics the
+    /// reduced NLP, while `tr` is the full DAE transcription of the solution).
+    pub nlp: NlpSize,
+    /// With the reduced dynamics: the largest constraint violation of the
+    /// solution in the full DAE transcription (its collocation error in the
+    /// dependent states).
+    pub full_dae_violation: Option<f64>,
+    /// With the reduced dynamics, when the solve did not converge: the
+    /// reduced NLP's violated constraints (name, violation), which `tr`
+    /// (the full transcription) cannot name.
+    pub nlp_violated: Option<Vec<(String, f64)>>,
+}
+
+impl Solution {
+    /// The solution `x` of `tr` with the outcome `outcome` and no solve
+    /// history (a loaded solution, a guess under test).
+    pub fn at(tr: Transcription, x: Vec<f64>, outcome: SolveOutcome) -> Self {
+        let nlp = NlpSize::of(&tr);
+        Solution { tr, x, stages: Vec::new(), outcome, eval_seconds: 0.0, margin: None, nlp, full_dae_violation: None, nlp_violated: None }
+    }
 }
 
 /// Where to start.
@@ -141,14 +162,16 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
     let mut eval_seconds = 0.0;
     let mut last = None;
     for (gi, &total) in grids.iter().enumerate() {
-        let (fracs, x0, warm) = match (&prev, &start) {
+        // every start is made on the full DAE transcription of the grid and,
+        // with the reduced dynamics, restricted to the independent states
+        let (_, x0, warm) = match (&prev, &start) {
             (Some((tr, x)), _) => {
-                let errs = guess::local_errors(tr, x);
+                let (trf, xf) = full_point(tr, x);
+                let errs = guess::local_errors(&trf, &xf);
                 let fr: Vec<Vec<f64>> = tr.phases.iter().map(|pv| pv.frac.clone()).collect();
                 let nf = guess::refine(&fr, &errs, total);
-                let nt = Transcription::new(s.clone(), &nf);
-                let x0 = guess::regrid(tr, x, &nt);
-                (nf, Some((nt, x0)), true)
+                let x0 = start_on(&s, &nf, |nt| guess::regrid(&trf, &xf, nt));
+                (nf, Some(x0), true)
             }
             (None, Start::Warm(sol)) => {
                 // a solution with as many intervals per phase as this grid
@@ -160,13 +183,11 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
                     && sol.x.len() == sol.tr.n;
                 if same {
                     let own: Vec<Vec<f64>> = sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect();
-                    let nt = Transcription::new(s.clone(), &own);
-                    let x0 = if nt.n == sol.x.len() { sol.x.clone() } else { guess::regrid(&sol.tr, &sol.x, &nt) };
-                    (own, Some((nt, x0)), true)
+                    let x0 = start_on(&s, &own, |nt| if nt.n == sol.x.len() { sol.x.clone() } else { guess::regrid(&sol.tr, &sol.x, nt) });
+                    (own, Some(x0), true)
                 } else {
-                    let nt = Transcription::new(s.clone(), &nf);
-                    let x0 = guess::regrid(&sol.tr, &sol.x, &nt);
-                    (nf, Some((nt, x0)), true)
+                    let x0 = start_on(&s, &nf, |nt| guess::regrid(&sol.tr, &sol.x, nt));
+                    (nf, Some(x0), true)
                 }
             }
             (None, Start::Point(x)) => {
@@ -176,12 +197,10 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             }
             (None, Start::Heuristic) => {
                 let nf = guess::uniform(&shares, total);
-                let nt = Transcription::new(s.clone(), &nf);
-                let x0 = guess::heuristic(&nt, &gp);
-                (nf, Some((nt, x0)), false)
+                let x0 = start_on(&s, &nf, |nt| guess::heuristic(nt, &gp));
+                (nf, Some(x0), false)
             }
         };
-        let _ = fracs;
         let (tr, mut x0) = x0.unwrap_or_else(|| unreachable!());
         tr.seed_sigma(&mut x0);
         last_x0 = x0.clone();
@@ -252,6 +271,69 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         }
     }
     eval_seconds += *tr.eval_seconds.borrow() - eval_before;
-    Ok(Solution { tr, x, stages, outcome, eval_seconds, margin })
+    let nlp = NlpSize::of(&tr);
+    let nlp_violated = if s.reduced.is_some() && !outcome.status.converged() { Some(tr.violated(&x, 1e-6)) } else { None };
+    let (tr, x, full_dae_violation) = if s.reduced.is_some() {
+        let (trf, xf) = reduced::expand(&tr, &x);
+        let (viol, row) = trf.max_violation(&xf);
+        log(&format!(
+            "  the reduced solution in the full DAE transcription: max violation {viol:.2e} ({})",
+            row.map(|r| trf.row_name(r)).unwrap_or_default()
+        ));
+        outcome.x = xf.clone();
+        (trf, xf, Some(viol))
+    } else {
+        (tr, x, None)
+    };
+    Ok(Solution { tr, x, stages, outcome, eval_seconds, margin, nlp, full_dae_violation, nlp_violated })
 }
 
+/// The point `x` of `tr` in full coordinates: itself, or with the reduced
+/// dynamics [`reduced::expand`]ed into the full DAE transcription.
+fn full_point(tr: &Transcription, x: &[f64]) -> (Transcription, Vec<f64>) {
+    if tr.s.reduced.is_some() {
+        reduced::expand(tr, x)
+    } else {
+        (Transcription::new(tr.s.clone(), &tr.phases.iter().map(|pv| pv.frac.clone()).collect::<Vec<_>>()), x.to_vec())
+    }
+}
+
+/// The transcription of `s` on the grid `fracs` and its start from `make`,
+/// a point of the full DAE transcription on that grid (restricted with the
+/// reduced dynamics).
+fn start_on(s: &Arc<Setup>, fracs: &[Vec<f64>], make: impl FnOnce(&Transcription) -> Vec<f64>) -> (Transcription, Vec<f64>) {
+    if s.reduced.is_some() {
+        let full = Transcription::new(Arc::new(s.full()), fracs);
+        let xf = make(&full);
+        let red = Transcription::new(s.clone(), fracs);
+        let x = reduced::restrict(&full, &xf, &red);
+        (red, x)
+    } else {
+        let tr = Transcription::new(s.clone(), fracs);
+        let x = make(&tr);
+        (tr, x)
+    }
+}
+
+/// The size of a transcribed NLP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct NlpSize {
+    /// Variables.
+    pub variables: usize,
+    /// Equality constraints.
+    pub equality_constraints: usize,
+    /// Inequality constraints.
+    pub inequality_constraints: usize,
+    /// Nonzeros of the constraint Jacobian.
+    pub jacobian_nonzeros: usize,
+    /// Whether the dynamics are the reduced ODE (Sect. 2.4).
+    pub reduced: bool,
+}
+
+impl NlpSize {
+    /// The size of `tr`.
+    pub fn of(tr: &Transcription) -> Self {
+        let (eq, ineq) = tr.counts();
+        NlpSize { variables: tr.n, equality_constraints: eq, inequality_constraints: ineq, jacobian_nonzeros: tr.jrow.len(), reduced: tr.s.reduced.is_some() }
+    }
+}

@@ -18,6 +18,14 @@ pub struct Report {
     pub solver_detail: String,
     /// NLP variables (last grid).
     pub variables: usize,
+    /// The dynamics in the transcription: `full` (the contact DAE) or
+    /// `reduced` (the ODE of Sect. 2.4).
+    pub dynamics: String,
+    /// With the reduced dynamics: the solution's largest constraint
+    /// violation in the full DAE transcription on the same grid (the
+    /// collocation error of the dependent states, which the reduced NLP
+    /// does not collocate).
+    pub full_dae_violation: Option<f64>,
     /// Equality constraints.
     pub equality_constraints: usize,
     /// Inequality constraints.
@@ -140,8 +148,13 @@ impl Solution {
         let tr = &self.tr;
         let s = &*tr.s;
         let x = &self.x;
-        let (eq, ineq) = tr.counts();
         let (viol, _) = tr.max_violation(x);
+        // with the reduced dynamics `tr` is the full DAE transcription of the
+        // solution: the NLP's own violation is the last stage's
+        let viol = match (self.full_dae_violation, self.stages.last()) {
+            (Some(_), Some(st)) => st.max_violation,
+            _ => viol,
+        };
         let total: f64 = tr.phases.iter().map(|pv| x[pv.t]).sum();
         let d = tr.distance(x);
         let e = tr.eval(x, false);
@@ -182,16 +195,22 @@ impl Solution {
             name: name.to_string(),
             status,
             solver_detail: self.outcome.detail.clone(),
-            variables: tr.n,
-            equality_constraints: eq,
-            inequality_constraints: ineq,
-            jacobian_nonzeros: tr.jrow.len(),
+            variables: self.nlp.variables,
+            equality_constraints: self.nlp.equality_constraints,
+            inequality_constraints: self.nlp.inequality_constraints,
+            jacobian_nonzeros: self.nlp.jacobian_nonzeros,
+            dynamics: if self.nlp.reduced { "reduced" } else { "full" }.into(),
+            full_dae_violation: self.full_dae_violation,
             iterations: self.stages.iter().map(|s| s.iterations).sum(),
             solve_seconds: self.stages.iter().map(|s| s.seconds).sum(),
             eval_seconds: self.eval_seconds,
             objective: self.outcome.objective,
             max_violation: viol,
-            violated: if converged { Vec::new() } else { tr.violated(x, 1e-6) },
+            violated: match (&self.nlp_violated, converged) {
+                (_, true) => Vec::new(),
+                (Some(v), false) => v.clone(),
+                (None, false) => tr.violated(x, 1e-6),
+            },
             binding_actuator_constraints: binding,
             actuator_margin: self.margin.clone(),
             speed_mps: d / total,

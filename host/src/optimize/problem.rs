@@ -44,6 +44,28 @@ pub struct GaitProblem {
     /// NLP solver options.
     #[serde(default)]
     pub solver: SolverSpec,
+    /// The form of the dynamics in the transcription: the contact DAE, or
+    /// the reduced ODE of Sect. 2.4.
+    #[serde(default)]
+    pub dynamics: DynamicsSpec,
+}
+
+/// The form of the dynamics in the transcription.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicsSpec {
+    /// `false` (default): the contact-constrained DAE, with `q`, `q̇`, `q̈` of
+    /// every coordinate and the contact forces as variables at each point.
+    /// `true`: the reduced dynamics of Sect. 2.4 (eq. 12-13), an ODE in the
+    /// independent states only: in each phase the stance legs' joints are
+    /// dependent states, found by the analytic leg inverse kinematics from
+    /// the hip and the foot's contact point (two variables per stance foot
+    /// and phase), and the contact forces are outputs of the constrained
+    /// dynamics, not variables. Needs point feet on legs with a universal
+    /// hip and a knee (the built-in quadruped); the legs' reach is a path
+    /// constraint. The solution is reported in the full coordinates.
+    #[serde(default)]
+    pub reduced: bool,
 }
 
 /// The robot: a built-in model or a URDF file, and its foot frames.

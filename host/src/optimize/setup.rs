@@ -4,7 +4,9 @@
 use super::problem::{invalid, GaitProblem, PeriodKind, ProblemError};
 use crate::robots::{self, FloatingBase, RobotModel};
 use strider_firmware::energy::{ActuatorLine, MotorGear, PowerLimit};
+use std::sync::Arc;
 use strider_firmware::model::Joint;
+use strider_firmware::reduced::{KneeBend, LegChain};
 
 /// A resolved phase.
 #[derive(Debug, Clone)]
@@ -84,6 +86,10 @@ pub struct Setup {
     pub g: f64,
     /// Unit of the NLP's torque variables (N·m), `solver.torque_unit`.
     pub u_scale: f64,
+    /// With `dynamics.reduced`: the leg chain of each foot (in foot order),
+    /// whose joints become dependent states while the foot is on the ground
+    /// (Sect. 2.4). `None`: the full contact DAE.
+    pub reduced: Option<Arc<Vec<LegChain<f64>>>>,
 }
 
 /// Fixed or free speed.
@@ -273,6 +279,7 @@ impl Setup {
                 return Err(invalid("objective.min_s_h", "no phase has two feet on the ground, where the path constraint applies"));
             }
         }
+        let reduced = if p.dynamics.reduced { Some(Arc::new(leg_chains(&model, p)?)) } else { None };
         let gvec = model.gravity;
         let g = (gvec.x * gvec.x + gvec.y * gvec.y + gvec.z * gvec.z).sqrt();
         Ok(Setup {
@@ -308,7 +315,26 @@ impl Setup {
             speed,
             weights: [o.joule_per_distance, o.specific_resistance, o.postural, o.min_s_h, o.torque_squared],
             model,
+            reduced,
         })
+    }
+
+    /// The same problem with the full contact DAE (for the reduced dynamics'
+    /// guess, refinement and the solution in full coordinates).
+    pub fn full(&self) -> Setup {
+        Setup { reduced: None, ..self.clone() }
+    }
+
+    /// Whether coordinate `i` (a position or velocity index, nq = nv) is a
+    /// dependent state when the feet `stance` are on the ground: a joint of
+    /// a stance leg, with the reduced dynamics.
+    pub fn dependent(&self, stance: &[usize], i: usize) -> bool {
+        self.reduced.as_ref().is_some_and(|legs| stance.iter().any(|&f| legs.get(f).is_some_and(|l| i >= l.idx_v && i < l.idx_v + 3)))
+    }
+
+    /// The independent coordinates (in model order) under `stance`.
+    pub fn independent(&self, stance: &[usize]) -> Vec<usize> {
+        (0..self.model.nv()).filter(|&i| !self.dependent(stance, i)).collect()
     }
 
     /// Number of controls at a grid point: actuated joints, then one ankle torque per foot.
@@ -344,4 +370,35 @@ impl Setup {
         }
         out
     }
+}
+
+/// The leg chain of every foot for the reduced dynamics: the foot's body is
+/// the knee's, its parent the universal hip's; the knee bends toward the
+/// middle of its range (the built-in quadruped's front knees negative, hind
+/// knees positive).
+fn leg_chains(model: &RobotModel, p: &GaitProblem) -> Result<Vec<LegChain<f64>>, ProblemError> {
+    const FIELD: &str = "dynamics.reduced";
+    if p.robot.ankle_torque {
+        return Err(invalid(FIELD, "the reduced dynamics needs point feet without ankle torques"));
+    }
+    if p.robot.feet.len() != 4 {
+        return Err(invalid(FIELD, format!("the reduced dynamics is built for four legs, not {}", p.robot.feet.len())));
+    }
+    let root = model.bodies.first().map(|b| b.joint);
+    if !matches!(root, Some(Joint::FreeFlyerBryant)) {
+        return Err(invalid(FIELD, "the reduced dynamics needs a 3-D floating base (Bryant free-flyer)"));
+    }
+    let mut legs = Vec::new();
+    for f in &p.robot.feet {
+        let fi = model.frame_index(f).ok_or_else(|| invalid(FIELD, format!("no frame `{f}`")))?;
+        let knee = model.frames[fi].body;
+        let hip = model.bodies[knee].parent;
+        let kb = &model.bodies[knee];
+        let mid = 0.5 * (kb.lower[0] + kb.upper[0]);
+        let bend = if mid < 0.0 { KneeBend::Negative } else { KneeBend::Positive };
+        let name = model.bodies[hip].name.to_string();
+        let leg = LegChain::from_model(model, &name, f, bend).map_err(|e| invalid(FIELD, format!("foot `{f}`: {e:?}")))?;
+        legs.push(leg);
+    }
+    Ok(legs)
 }

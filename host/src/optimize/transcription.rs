@@ -15,6 +15,15 @@
 //! the price, `nv` more variables and equations per point, is paid by a sparse
 //! KKT factorization that does not care.
 //!
+//! With the reduced dynamics (`dynamics.reduced`, [`super::reduced`]) a
+//! phase's points hold only the independent `q₁`, `q̇₁`, `q̈₁` (no contact
+//! forces), the phase its stance feet's contact points, and every phase
+//! boundary is one [`super::reduced::LinkFn`] in place of the linear
+//! continuity rows, the impact and the start conditions.
+//!
+//! The exact Hessian of the Lagrangian is a sum over independent blocks and
+//! is evaluated on all cores (`STRIDER_HESSIAN_THREADS` to override).
+//!
 //! Scaling: forces are variables in units of the robot's weight, torques in
 //! units of `Setup::u_scale` N·m (`solver.torque_unit`, default [`U_SCALE`]), impulses in units of mass × 1 m/s.
 
@@ -51,6 +60,13 @@ pub struct PhaseVars {
     pub u0: usize,
     /// The duration variable.
     pub t: usize,
+    /// Positions (and velocities, accelerations) per point: `nv`, or with the
+    /// reduced dynamics the independent ones (`q` of point `j` at `q(j)`,
+    /// `q̇` at `q(j) + nx`, `q̈` at `q(j) + 2 nx`).
+    pub nx: usize,
+    /// With the reduced dynamics: the first of the stance feet's contact
+    /// points (`x, y` per stance foot, m; the phase's own variables).
+    pub pc: Option<usize>,
     /// Per-interval copies of the duration (`tk[0] = t`), chained by
     /// `tk[k] = tk[k-1]`: each defect then reads a local variable, which keeps
     /// the KKT matrix banded instead of giving it a dense column per phase.
@@ -58,7 +74,7 @@ pub struct PhaseVars {
 }
 
 impl PhaseVars {
-    /// First variable of point `j` (`q`; then `q̇`, `q̈`, `λ`).
+    /// First variable of point `j` (`q`; then `q̇`, `q̈`, and in the full DAE `λ`).
     pub fn q(&self, j: usize) -> usize {
         self.p0 + j * self.psz
     }
@@ -101,6 +117,9 @@ struct Block {
     /// Hessian cross terms duration × integrand: (output, input, coefficient
     /// including the quadrature weight, triplet).
     tmap: Vec<(usize, usize, f64, usize)>,
+    /// Where the sparsity patterns are sampled (inputs), if not at random:
+    /// the reduced dynamics' functions are defined near a standing robot only.
+    center: Option<Vec<f64>>,
 }
 
 impl Block {
@@ -118,6 +137,16 @@ impl Block {
             hpairs: Vec::new(),
             hmap: Vec::new(),
             tmap: Vec::new(),
+            center: None,
+        }
+    }
+
+    /// A random point of the inputs at which to sample the sparsity patterns:
+    /// within ±0.005 of [`Self::center`] if there is one, else in `[-0.5, 0.7)`.
+    fn sample(&self, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<f64> {
+        match &self.center {
+            Some(c) => c.iter().map(|x| x + rng.gen_range(-0.005..0.005)).collect(),
+            None => (0..self.inputs.len()).map(|_| rng.gen_range(-0.6..0.6) + 0.1).collect(),
         }
     }
 
@@ -131,6 +160,7 @@ impl Block {
             F::Rate(_) => Some(format!("rate {nin}")),
             F::Start(f) => Some(format!("start {:?} {:?} {nin}", f.new_feet, f.still_feet)),
             F::Impact(f) => Some(format!("impact {:?} {nin}", f.feet)),
+            F::Link(f) => Some(format!("link {:?} {:?} {:?} {} {} {} {nin}", f.prev, f.this, f.new_feet, f.wrap, f.mirror, f.impact)),
             F::Lin(_) => None,
         }
     }
@@ -142,6 +172,7 @@ enum F {
     Rate(RateFn),
     Start(StartFn),
     Impact(ImpactFn),
+    Link(super::reduced::LinkFn),
     Lin(LinFn),
 }
 
@@ -153,6 +184,7 @@ macro_rules! with_f {
             F::Rate($g) => $body,
             F::Start($g) => $body,
             F::Impact($g) => $body,
+            F::Link($g) => $body,
             F::Lin($g) => $body,
         }
     };
@@ -217,7 +249,9 @@ pub struct Transcription {
     /// Hessian entries of the distance division: (row, column, triplet).
     dmap: Vec<(usize, usize, usize)>,
     ad: RefCell<Ad>,
-    ad2: RefCell<Ad2>,
+    /// One second-order workspace per Hessian worker thread (the first is
+    /// the pattern's; the others are made at the first Hessian).
+    ad2: RefCell<Vec<Ad2>>,
     cache: RefCell<Eval>,
     /// Seconds spent in function and derivative evaluation.
     pub eval_seconds: RefCell<f64>,
@@ -242,12 +276,15 @@ impl Transcription {
             *n += 1;
         };
         let mut phases = Vec::new();
+        let red = s.reduced.is_some();
         for (p, ph) in s.phases.iter().enumerate() {
             let nint = fracs[p].len();
-            let psz = 3 * nv + nr * ph.stance.len();
+            let ind = s.independent(&ph.stance);
+            let nx = ind.len();
+            let psz = 3 * nx + if red { 0 } else { nr * ph.stance.len() };
             let p0 = n;
             for j in 0..=2 * nint {
-                for i in 0..nv {
+                for &i in &ind {
                     let [lo, hi] = s.q_bounds[i];
                     let fixed_x = p == 0 && j == 0 && i == s.x_index;
                     if fixed_x {
@@ -256,18 +293,20 @@ impl Transcription {
                         push(&mut n, lo, hi);
                     }
                 }
-                for i in 0..nv {
+                for &i in &ind {
                     push(&mut n, s.v_bounds[i][0], s.v_bounds[i][1]);
                 }
-                for _ in 0..nv {
+                for _ in 0..nx {
                     push(&mut n, -s.a_bound, s.a_bound);
                 }
-                for _ in &ph.stance {
-                    for r in 0..nr {
-                        if r == nrow {
-                            push(&mut n, 0.0, 20.0);
-                        } else {
-                            push(&mut n, -20.0, 20.0);
+                if !red {
+                    for _ in &ph.stance {
+                        for r in 0..nr {
+                            if r == nrow {
+                                push(&mut n, 0.0, 20.0);
+                            } else {
+                                push(&mut n, -20.0, 20.0);
+                            }
                         }
                     }
                 }
@@ -291,7 +330,16 @@ impl Transcription {
                 tk.push(n);
                 push(&mut n, ph.duration[0], ph.duration[1]);
             }
-            phases.push(PhaseVars { n: nint, frac: fracs[p].clone(), stance: ph.stance.clone(), p0, psz, u0, t, tk });
+            let pc = if red && !ph.stance.is_empty() {
+                let first = n;
+                for _ in 0..2 * ph.stance.len() {
+                    push(&mut n, -10.0, 10.0);
+                }
+                Some(first)
+            } else {
+                None
+            };
+            phases.push(PhaseVars { n: nint, frac: fracs[p].clone(), stance: ph.stance.clone(), p0, psz, nx, pc, u0, t, tk });
         }
         // feet and coordinate maps from the previous phase's frame into this one's
         let map_foot = |p: usize, f: usize| if p == 0 && s.half { s.foot_perm[f] } else { f };
@@ -338,7 +386,7 @@ impl Transcription {
                 let sf = pv.s(j);
                 let with_s_h = sigma.is_some() && pv.stance.len() == 2;
                 let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: clearance * 4.0 * sf * (1.0 - sf), s_h: with_s_h };
-                let mut inputs = range(pv.q(j), 3 * nv);
+                let mut inputs = range(pv.q(j), 3 * pv.nx);
                 let k = j / 2;
                 for c in 0..nu {
                     if j % 2 == 0 {
@@ -347,8 +395,14 @@ impl Transcription {
                         inputs.push(vec![(pv.u(k, nu) + c, 0.5 * s.u_scale), (pv.u(k + 1, nu) + c, 0.5 * s.u_scale)]);
                     }
                 }
-                for r in 0..nr * pv.stance.len() {
-                    inputs.push(vec![(pv.q(j) + 3 * nv + r, fs)]);
+                match pv.pc {
+                    Some(pc) => inputs.extend(range(pc, 2 * pv.stance.len())),
+                    None if !red => {
+                        for r in 0..nr * pv.stance.len() {
+                            inputs.push(vec![(pv.q(j) + 3 * nv + r, fs)]);
+                        }
+                    }
+                    None => {}
                 }
                 if let (true, Some(i)) = (with_s_h, sigma) {
                     inputs.push(one(i));
@@ -369,12 +423,23 @@ impl Transcription {
                     q
                 };
                 let kinds = f.kinds();
-                blocks.push(Block::new(format!("{} point {j}", s.phases[p].name), F::Point(f), inputs, kinds, quad));
+                let mut b = Block::new(format!("{} point {j}", s.phases[p].name), F::Point(f), inputs, kinds, quad);
+                if red {
+                    let (x, pc) = super::reduced::sample_state(&s, &pv.stance);
+                    let mut c = x;
+                    c.extend(std::iter::repeat_n(0.0, nu));
+                    c.extend(pc);
+                    if with_s_h {
+                        c.push(0.0);
+                    }
+                    b.center = Some(c);
+                }
+                blocks.push(b);
             }
             for k in 0..pv.n {
                 let mut inputs = Vec::new();
                 for j in [2 * k, 2 * k + 1, 2 * k + 2] {
-                    inputs.extend(range(pv.q(j), 3 * nv));
+                    inputs.extend(range(pv.q(j), 3 * pv.nx));
                 }
                 inputs.push(one(pv.tk[k]));
                 if k > 0 {
@@ -385,8 +450,8 @@ impl Transcription {
                         Kind::Eq,
                     ));
                 }
-                let f = DefectFn { nv, frac: pv.frac[k] };
-                blocks.push(Block::new(format!("{} interval {k}: collocation defect", s.phases[p].name), F::Defect(f), inputs, vec![Kind::Eq; 4 * nv], Vec::new()));
+                let f = DefectFn { nv: pv.nx, frac: pv.frac[k] };
+                blocks.push(Block::new(format!("{} interval {k}: collocation defect", s.phases[p].name), F::Defect(f), inputs, vec![Kind::Eq; 4 * pv.nx], Vec::new()));
                 if let Some(rate) = s.rate_bound {
                     let mut inputs = range(pv.u(k, nu), nu);
                     inputs.extend(range(pv.u(k + 1, nu), nu));
@@ -405,6 +470,42 @@ impl Transcription {
             let mirror = wrap && s.half;
             let (perm, sign): (Vec<usize>, Vec<f64>) =
                 if mirror { (s.perm.clone(), s.sign.clone()) } else { ((0..nv).collect(), vec![1.0; nv]) };
+            if red {
+                let f = super::reduced::LinkFn {
+                    s: s.clone(),
+                    prev: qv.stance.clone(),
+                    this: pv.stance.clone(),
+                    new_feet: new_feet_of[p].clone(),
+                    wrap,
+                    mirror,
+                    impact: impulses[p].is_some(),
+                };
+                let mut inputs = range(qv.q(end), 2 * qv.nx);
+                let (xp, pcp) = super::reduced::sample_state(&s, &qv.stance);
+                let (xt, pct) = super::reduced::sample_state(&s, &pv.stance);
+                let mut c = xp[..2 * qv.nx].to_vec();
+                c.extend(pcp);
+                c.extend_from_slice(&xt[..2 * pv.nx]);
+                c.extend(pct);
+                if let Some(pc) = qv.pc {
+                    inputs.extend(range(pc, 2 * qv.stance.len()));
+                }
+                inputs.extend(range(pv.q(0), 2 * pv.nx));
+                if let Some(pc) = pv.pc {
+                    inputs.extend(range(pc, 2 * pv.stance.len()));
+                }
+                if let Some((first, nrows)) = impulses[p] {
+                    for r in 0..nrows {
+                        inputs.push(vec![(first + r, is)]);
+                    }
+                    c.extend(std::iter::repeat_n(0.0, nrows));
+                }
+                let kinds = vec![Kind::Eq; f.n_out()];
+                let mut b = Block::new(format!("{}: start (continuity, touchdown, impact)", s.phases[p].name), F::Link(f), inputs, kinds, Vec::new());
+                b.center = Some(c);
+                blocks.push(b);
+            }
+            if !red {
             // q continuity / periodicity: q0_i − sign_i · qN_perm(i)
             let mut rows = Vec::new();
             let mut inputs = Vec::new();
@@ -450,6 +551,7 @@ impl Transcription {
                     rows.push(vec![(m - 2, 1.0), (m - 1, -sign[i])]);
                 }
                 blocks.push(lin_block(format!("{}: velocity continuity/periodicity", s.phases[p].name), inputs, rows, Kind::Eq));
+            }
             }
             if s.periodic_controls {
                 let mut rows = Vec::new();
@@ -512,11 +614,14 @@ impl Transcription {
             let nin = b.inputs.len();
             let mut nz = vec![false; b.kinds.len() * nin];
             for _ in 0..2 {
-                let z: Vec<f64> = (0..nin).map(|_| rng.gen_range(-0.6..0.6) + 0.1).collect();
+                let z = b.sample(&mut rng);
                 with_f!(&b.f, g => ad.jacobian(g, &z, &mut out, &mut jac));
                 assert_eq!(out.len(), b.kinds.len(), "{}: output count", b.label);
+                // a function undefined at the sample (NaN outputs carry no
+                // derivatives) gets the dense pattern: never a missing entry
+                let defined = out.iter().all(|v| v.is_finite());
                 for (k, x) in jac.iter().enumerate() {
-                    if *x != 0.0 {
+                    if *x != 0.0 || !defined {
                         nz[k] = true;
                     }
                 }
@@ -568,7 +673,7 @@ impl Transcription {
             x_last,
             dmap,
             ad: RefCell::new(ad),
-            ad2: RefCell::new(ad2),
+            ad2: RefCell::new(vec![ad2]),
             cache: RefCell::new(Eval::default()),
             eval_seconds: RefCell::new(0.0),
         }
@@ -595,7 +700,7 @@ impl Transcription {
         for b in &self.blocks {
             if let Some(k) = b.rows.iter().position(|&r| r == row) {
                 let what = match &b.f {
-                    F::Point(f) => point_output_name(f, k),
+                    F::Point(f) => f.output_name(k),
                     _ => format!("row {k}"),
                 };
                 return format!("{}: {what}", b.label);
@@ -617,8 +722,7 @@ impl Transcription {
             if !f.s_h {
                 continue;
             }
-            let k0 = b.kinds.iter().position(|k| matches!(k, Kind::Integrand(_))).unwrap_or(b.rows.len()) - super::funcs::S_H_ROWS;
-            for &r in &b.rows[k0..k0 + super::funcs::S_H_ROWS] {
+            for &r in &b.rows[f.layout().s_h] {
                 lo = lo.min(e.g[r] + x[i]);
             }
         }
@@ -641,18 +745,13 @@ impl Transcription {
         let mut out = Vec::new();
         for b in &self.blocks {
             let F::Point(f) = &b.f else { continue };
-            let nr = s.rows_per_foot();
-            let ns = f.stance.len();
-            let fric = if nr == 2 { 2 } else { 1 };
-            let na = s.actuated.len();
-            let mut k = s.model.nv() + nr * ns + fric * ns + (s.feet.len() - ns);
+            let l = f.layout();
             if let Some(line) = &s.line {
                 let w = line.stall_torque();
-                out.extend(b.rows[k..k + 4 * na].iter().map(|&r| (r, w)));
-                k += 4 * na;
+                out.extend(b.rows[l.line].iter().map(|&r| (r, w)));
             }
             if let Some(p) = &s.power {
-                out.extend(b.rows[k..k + 2 * na].iter().map(|&r| (r, p.max_power)));
+                out.extend(b.rows[l.power].iter().map(|&r| (r, p.max_power)));
             }
         }
         out
@@ -776,39 +875,108 @@ impl Transcription {
     pub fn hessian(&self, x: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
         let e = self.eval(x, true);
         let t0 = std::time::Instant::now();
-        let mut ad2 = self.ad2.borrow_mut();
+        let mut ads = self.ad2.borrow_mut();
         out.iter_mut().for_each(|v| *v = 0.0);
-        let [w, dw, ddw] = self.objective_weights(x);
-        let (mut z, mut wr, mut h) = (Vec::new(), Vec::new(), Vec::new());
-        for (bi, b) in self.blocks.iter().enumerate() {
+        let [w, _, _] = self.objective_weights(x);
+        // the blocks are independent: dealt round-robin to one worker per
+        // core (each with its own workspace); each block's terms are kept
+        // and added into `out` in block order, exactly as a serial pass
+        // would, so the Hessian does not depend on the number of threads
+        let workers = hessian_workers().min(self.blocks.len().max(1));
+        while ads.len() < workers {
+            ads.push(Ad2::new(&self.s.model));
+        }
+        let blocks = &self.blocks;
+        let ev = &*e;
+        // the terms of block `bi`: `c · h` in `hmap` order, then the `tmap` terms
+        let terms = |bi: usize, ad2: &mut Ad2, z: &mut Vec<f64>, wr: &mut Vec<f64>, h: &mut Vec<f64>, vals: &mut Vec<f64>| {
+            vals.clear();
+            let b = &blocks[bi];
             if b.hvars.is_empty() && b.tmap.is_empty() {
-                continue;
+                return;
             }
             let q: f64 = b.quad.iter().map(|&(tv, wq)| wq * x[tv]).sum();
             wr.clear();
-            wr.extend(b.kinds.iter().enumerate().map(|(r, k)| match k {
+            wr.extend(b.kinds.iter().enumerate().map(|(r, kd)| match kd {
                 Kind::Integrand(t) => sigma * w[*t] * q,
                 _ => lambda[b.rows[r]],
             }));
             if !b.hvars.is_empty() && wr.iter().any(|&v| v != 0.0) {
                 z.clear();
                 z.extend(b.inputs.iter().map(|inp| inp.iter().map(|&(v, c)| c * x[v]).sum::<f64>()));
-                with_f!(&b.f, g => ad2.hessian(g, &z, &wr, &b.hvars, &b.hpairs, &mut h));
+                with_f!(&b.f, g => ad2.hessian(g, z, wr, &b.hvars, &b.hpairs, h));
                 let na = b.hvars.len();
-                for &(pi, pj, c, t) in &b.hmap {
-                    out[t] += c * h[pi * na + pj];
-                }
+                vals.extend(b.hmap.iter().map(|&(pi, pj, c, _)| c * h[pi * na + pj]));
+            } else {
+                // all weights zero: the terms are zero (kept, so that `add`
+                // lines them up with `hmap`)
+                vals.resize(b.hmap.len(), 0.0);
             }
             if !b.tmap.is_empty() {
                 let nin = b.inputs.len();
-                let bj = &e.bjac[bi];
-                for &(r, i, c, t) in &b.tmap {
-                    if let Kind::Integrand(k) = b.kinds[r] {
-                        out[t] += sigma * w[k] * c * bj[r * nin + i];
+                let bj = &ev.bjac[bi];
+                vals.extend(b.tmap.iter().map(|&(r, i, c, _)| match b.kinds[r] {
+                    Kind::Integrand(kk) => sigma * w[kk] * c * bj[r * nin + i],
+                    _ => 0.0,
+                }));
+            }
+        };
+        let add = |bi: usize, vals: &[f64], out: &mut [f64]| {
+            let b = &blocks[bi];
+            let targets = b.hmap.iter().map(|m| m.3).chain(b.tmap.iter().map(|m| m.3));
+            for (t, v) in targets.zip(vals) {
+                out[t] += v;
+            }
+        };
+        if workers <= 1 {
+            let (mut z, mut wr, mut h, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            for bi in 0..blocks.len() {
+                terms(bi, &mut ads[0], &mut z, &mut wr, &mut h, &mut vals);
+                add(bi, &vals, out);
+            }
+        } else {
+            let nb = blocks.len();
+            let run = |k: usize, ad2: &mut Ad2| -> Vec<(usize, Vec<f64>)> {
+                let (mut z, mut wr, mut h) = (Vec::new(), Vec::new(), Vec::new());
+                (k..nb)
+                    .step_by(workers)
+                    .map(|bi| {
+                        let mut vals = Vec::new();
+                        terms(bi, ad2, &mut z, &mut wr, &mut h, &mut vals);
+                        (bi, vals)
+                    })
+                    .collect()
+            };
+            let mut all: Vec<Vec<(usize, Vec<f64>)>> = Vec::new();
+            std::thread::scope(|sc| {
+                let (first, rest) = ads.split_at_mut(1);
+                let mut handles = Vec::new();
+                for (k, ad2) in rest.iter_mut().enumerate() {
+                    let run = &run;
+                    // dual-number workspaces need a large stack
+                    handles.push(std::thread::Builder::new().stack_size(64 << 20).spawn_scoped(sc, move || run(k + 1, ad2)));
+                }
+                all.push(run(0, &mut first[0]));
+                for h in handles {
+                    match h {
+                        Ok(h) => match h.join() {
+                            Ok(v) => all.push(v),
+                            Err(p) => std::panic::resume_unwind(p),
+                        },
+                        Err(e) => panic!("spawning a Hessian worker: {e}"),
                     }
                 }
+            });
+            let mut by_block: Vec<Vec<f64>> = vec![Vec::new(); nb];
+            for (bi, vals) in all.into_iter().flatten() {
+                by_block[bi] = vals;
+            }
+            for (bi, vals) in by_block.iter().enumerate() {
+                add(bi, vals, out);
             }
         }
+        drop(ads);
+        let [_, dw, ddw] = self.objective_weights(x);
         // f = Σ_t c_t(d) I_t: the terms c_t' (∇I_t ∇dᵀ + ∇d ∇I_tᵀ) + c_t'' I_t ∇d ∇dᵀ
         let grad_d = |v: usize| -> f64 {
             (if v == self.x_last { 1.0 } else { 0.0 }) - (if v == self.x_first { 1.0 } else { 0.0 })
@@ -872,6 +1040,16 @@ impl Transcription {
     }
 }
 
+/// Threads of the Hessian evaluation: the machine's cores (at most 8), or
+/// `STRIDER_HESSIAN_THREADS`.
+fn hessian_workers() -> usize {
+    std::env::var("STRIDER_HESSIAN_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .clamp(1, 8)
+}
+
 /// The sparsity of the Hessian of the Lagrangian, computed once: per block,
 /// the input pairs with a nonzero second derivative (from the dense weighted
 /// Hessian at two random points with random weights, shared between blocks of
@@ -912,11 +1090,12 @@ fn hessian_pattern(
                 let allp: Vec<(usize, usize)> = (0..nc).flat_map(|a| (a..nc).map(move |c| (a, c))).collect();
                 let mut nz = vec![false; nin * nin];
                 for _ in 0..2 {
-                    let z: Vec<f64> = (0..nin).map(|_| rng.gen_range(-0.6..0.6) + 0.1).collect();
+                    let z = b.sample(rng);
                     let w: Vec<f64> = b.kinds.iter().map(|_| rng.gen_range(0.5..1.5)).collect();
                     with_f!(&b.f, g => ad2.hessian(g, &z, &w, &all, &allp, &mut h));
+                    let defined = h.iter().all(|v| v.is_finite());
                     for (k, x) in h.iter().enumerate() {
-                        if *x != 0.0 {
+                        if *x != 0.0 || !defined {
                             nz[k] = true;
                         }
                     }
@@ -989,47 +1168,4 @@ fn lin_block(label: String, inputs: Vec<Vec<(usize, f64)>>, rows: Vec<Vec<(usize
     let n = inputs.len();
     let kinds = vec![kind; rows.len()];
     Block::new(label, F::Lin(LinFn { n, rows }), inputs, kinds, Vec::new())
-}
-
-fn point_output_name(f: &PointFn, k: usize) -> String {
-    let s = &f.s;
-    let nv = s.model.nv();
-    let nr = s.rows_per_foot();
-    let na = s.actuated.len();
-    let ns = f.stance.len();
-    let fric = if nr == 2 { 2 } else { 1 };
-    let mut k = k;
-    if k < nv {
-        return format!("dynamics residual (dof {k})");
-    }
-    k -= nv;
-    if k < nr * ns {
-        return format!("contact acceleration of {}", s.feet[f.stance[k / nr]]);
-    }
-    k -= nr * ns;
-    if k < fric * ns {
-        return format!("friction cone of {}", s.feet[f.stance[k / fric]]);
-    }
-    k -= fric * ns;
-    let swing: Vec<usize> = (0..s.feet.len()).filter(|x| !f.stance.contains(x)).collect();
-    if k < swing.len() {
-        return format!("clearance of {}", s.feet[swing[k]]);
-    }
-    k -= swing.len();
-    if s.line.is_some() {
-        if k < 4 * na {
-            return format!("torque-speed line (eq. 9) of {}", s.actuated_names[k / 4]);
-        }
-        k -= 4 * na;
-    }
-    if s.power.is_some() {
-        if k < 2 * na {
-            return format!("power limit (eq. 24) of {}", s.actuated_names[k / 2]);
-        }
-        k -= 2 * na;
-    }
-    if f.s_h && k < super::funcs::S_H_ROWS {
-        return format!("S_H path constraint (eq. 18), term {k}");
-    }
-    format!("output {k}")
 }
