@@ -166,11 +166,13 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         // with the reduced dynamics, restricted to the independent states
         let (_, x0, warm) = match (&prev, &start) {
             (Some((tr, x)), _) => {
-                let (trf, xf) = full_point(tr, x);
-                let errs = guess::local_errors(&trf, &xf);
+                // with the reduced dynamics, the point in full coordinates
+                let expanded = tr.s.reduced.is_some().then(|| reduced::expand(tr, x));
+                let (trf, xf) = expanded.as_ref().map_or((tr, x.as_slice()), |(t, v)| (t, v.as_slice()));
+                let errs = guess::local_errors(trf, xf);
                 let fr: Vec<Vec<f64>> = tr.phases.iter().map(|pv| pv.frac.clone()).collect();
                 let nf = guess::refine(&fr, &errs, total);
-                let x0 = start_on(&s, &nf, |nt| guess::regrid(&trf, &xf, nt));
+                let x0 = start_on(&s, &nf, |nt| guess::regrid(trf, xf, nt));
                 (nf, Some(x0), true)
             }
             (None, Start::Warm(sol)) => {
@@ -286,16 +288,6 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         (tr, x, None)
     };
     Ok(Solution { tr, x, stages, outcome, eval_seconds, margin, nlp, full_dae_violation, nlp_violated })
-}
-
-/// The point `x` of `tr` in full coordinates: itself, or with the reduced
-/// dynamics [`reduced::expand`]ed into the full DAE transcription.
-fn full_point(tr: &Transcription, x: &[f64]) -> (Transcription, Vec<f64>) {
-    if tr.s.reduced.is_some() {
-        reduced::expand(tr, x)
-    } else {
-        (Transcription::new(tr.s.clone(), &tr.phases.iter().map(|pv| pv.frac.clone()).collect::<Vec<_>>()), x.to_vec())
-    }
 }
 
 /// The transcription of `s` on the grid `fracs` and its start from `make`,

@@ -380,6 +380,9 @@ impl Transcription {
         let mut blocks = Vec::new();
         let one = |i: usize| vec![(i, 1.0)];
         let range = |a: usize, k: usize| (a..a + k).map(|i| vec![(i, 1.0)]).collect::<Vec<_>>();
+        // each phase's centre of the reduced functions' pattern samples
+        let centres: Vec<(Vec<f64>, Vec<f64>)> =
+            if red { phases.iter().map(|pv| super::reduced::sample_state(&s, &pv.stance)).collect() } else { Vec::new() };
         for (p, pv) in phases.iter().enumerate() {
             let clearance = s.clearance;
             for j in 0..=2 * pv.n {
@@ -425,10 +428,10 @@ impl Transcription {
                 let kinds = f.kinds();
                 let mut b = Block::new(format!("{} point {j}", s.phases[p].name), F::Point(f), inputs, kinds, quad);
                 if red {
-                    let (x, pc) = super::reduced::sample_state(&s, &pv.stance);
-                    let mut c = x;
+                    let (x, pc) = &centres[p];
+                    let mut c = x.clone();
                     c.extend(std::iter::repeat_n(0.0, nu));
-                    c.extend(pc);
+                    c.extend_from_slice(pc);
                     if with_s_h {
                         c.push(0.0);
                     }
@@ -481,12 +484,11 @@ impl Transcription {
                     impact: impulses[p].is_some(),
                 };
                 let mut inputs = range(qv.q(end), 2 * qv.nx);
-                let (xp, pcp) = super::reduced::sample_state(&s, &qv.stance);
-                let (xt, pct) = super::reduced::sample_state(&s, &pv.stance);
+                let ((xp, pcp), (xt, pct)) = (&centres[prev], &centres[p]);
                 let mut c = xp[..2 * qv.nx].to_vec();
-                c.extend(pcp);
+                c.extend_from_slice(pcp);
                 c.extend_from_slice(&xt[..2 * pv.nx]);
-                c.extend(pct);
+                c.extend_from_slice(pct);
                 if let Some(pc) = qv.pc {
                     inputs.extend(range(pc, 2 * qv.stance.len()));
                 }
@@ -877,7 +879,7 @@ impl Transcription {
         let t0 = std::time::Instant::now();
         let mut ads = self.ad2.borrow_mut();
         out.iter_mut().for_each(|v| *v = 0.0);
-        let [w, _, _] = self.objective_weights(x);
+        let [w, dw, ddw] = self.objective_weights(x);
         // the blocks are independent: dealt round-robin to one worker per
         // core (each with its own workspace); each block's terms are kept
         // and added into `out` in block order, exactly as a serial pass
@@ -976,7 +978,6 @@ impl Transcription {
             }
         }
         drop(ads);
-        let [_, dw, ddw] = self.objective_weights(x);
         // f = Σ_t c_t(d) I_t: the terms c_t' (∇I_t ∇dᵀ + ∇d ∇I_tᵀ) + c_t'' I_t ∇d ∇dᵀ
         let grad_d = |v: usize| -> f64 {
             (if v == self.x_last { 1.0 } else { 0.0 }) - (if v == self.x_first { 1.0 } else { 0.0 })
