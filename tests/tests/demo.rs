@@ -59,6 +59,8 @@ fn simulation_floquet_and_report() {
         emulation_error: Some("not run".into()),
         stage_seconds: [0.0; 4],
         fallback: None,
+        fig4: Vec::new(),
+        fig4_error: Some("not run".into()),
     };
     let md = demo::markdown(&r);
     for key in ["min S_H", "Floquet", "span by span", "1621", "energy per metre", "not run"] {
@@ -86,4 +88,20 @@ fn shipped_solution_solves_the_shipped_problem() {
     let r = sol.report("shipped");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
     assert!(r.energy_per_meter > 0.0 && r.energy_per_meter.is_finite(), "{}", r.energy_per_meter);
+}
+
+/// A robot that falls is not credited with the gait cycles that the
+/// firmware's clock goes on counting over the frozen simulator: the shipped
+/// trot falls in its first cycle (contact chatter, BENCHMARKS "Emulator"), so
+/// it completes fewer cycles than asked, and its tracking error is that of
+/// the time before the fall.
+#[test]
+fn a_fallen_robot_completes_no_further_cycles() {
+    let table = shipped_solution().gait_table();
+    let r = emulate(Some(&table), &EmulateOptions { cycles: 4, ..EmulateOptions::default() }).unwrap();
+    if r.fell {
+        assert!(r.cycles_completed < 4, "fell ({:?}) yet {} cycles completed", r.fall_reason, r.cycles_completed);
+    } else {
+        assert_eq!(r.cycles_completed, 4, "{r:?}");
+    }
 }

@@ -126,3 +126,37 @@ fn the_stability_weighted_example_is_the_demo_trot_with_j_s2() {
         assert!(e.contains("objective.min_s_h") || e.contains("front_left"), "{e}");
     }
 }
+
+/// A stability-weighted solve's own `solution.json` carries σ; `--warm` on
+/// it (the J_s2 problem again, e.g. with another weight) drops σ and seeds it
+/// afresh, and a file of another size is still refused.
+#[test]
+fn warm_start_from_a_solution_that_carries_sigma() {
+    use strider_host::cli::optimize::load_warm;
+    use strider_host::demo::{ShippedSolution, TROT_SOLUTION};
+    let mut p = GaitProblem::from_toml(TROT_TOML, "trot").expect("parses");
+    p.objective.min_s_h = 100.0;
+    let shipped: ShippedSolution = serde_json::from_str(TROT_SOLUTION).unwrap();
+    let tr = shipped.transcription(&p).unwrap();
+    let i = tr.sigma.expect("J_s2 has σ");
+    assert_eq!(tr.n, shipped.x.len() + 1);
+    let mut with = shipped.clone();
+    with.x.insert(i, 0.004);
+    with.variables = with.x.len();
+    let dir = std::env::temp_dir().join(format!("strider-warm-sigma-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("solution.json");
+    std::fs::write(&file, serde_json::to_string(&with).unwrap()).unwrap();
+    let sol = load_warm(&p, &file).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(sol.x, shipped.x, "σ dropped, every other variable kept");
+    // the energy solution (no σ) warm-starts it too
+    std::fs::write(&file, TROT_SOLUTION).unwrap();
+    assert_eq!(load_warm(&p, &file).unwrap().x, shipped.x);
+    // one variable too many, without J_s2 in the problem: refused
+    let mut plain = p.clone();
+    plain.objective.min_s_h = 0.0;
+    std::fs::write(&file, serde_json::to_string(&with).unwrap()).unwrap();
+    let e = load_warm(&plain, &file).err().map(|e| format!("{e:#}")).unwrap_or_default();
+    assert!(e.contains("2739 variables") && e.contains("2738"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -151,6 +151,15 @@ torque = 3.0
 intervals = 12
 [guess]
 step_length = 0.06
+[guess.posture]
+FL_HFE = 0.8
+FL_KFE = -1.6
+FR_HFE = 0.8
+FR_KFE = -1.6
+HL_HFE = -0.8
+HL_KFE = 1.6
+HR_HFE = -0.8
+HR_KFE = 1.6
 "#;
 
 /// The optimizer is not tied to the built-in robots: Solo-12 from its URDF
@@ -176,6 +185,26 @@ fn solo12_urdf_trot_builds_and_evaluates() {
     assert!(viol.is_finite());
     let start_rows: Vec<(String, f64)> = tr.violated(&x, 1e-3).into_iter().filter(|(n, _)| n.contains("touchdown")).collect();
     assert!(start_rows.is_empty(), "{start_rows:?}");
+    // the guess starts from `guess.posture`, not from Solo's straight neutral
+    // legs: every knee of every point bends the way the posture does
+    let kfe: Vec<usize> = ["FL_KFE", "FR_KFE", "HL_KFE", "HR_KFE"]
+        .iter()
+        .map(|n| tr.s.actuated_names.iter().position(|a| a == n).unwrap() + 6)
+        .collect();
+    assert_eq!(tr.s.stand[kfe[0]], -1.6);
+    assert!(tr.s.stand[2] > 0.1, "the base lowered onto the bent legs: z = {}", tr.s.stand[2]);
+    for pv in &tr.phases {
+        for j in 0..=2 * pv.n {
+            let q = &x[pv.q(j)..pv.q(j) + 18];
+            assert!(q[kfe[0]] < -0.5 && q[kfe[1]] < -0.5 && q[kfe[2]] > 0.5 && q[kfe[3]] > 0.5, "knees {:?}", kfe.iter().map(|&i| q[i]).collect::<Vec<_>>());
+        }
+    }
+    // a posture names a joint of the robot and stays within its bounds
+    for (bad, why) in [("FL_KNEE = 1.0", "no joint `FL_KNEE`"), ("FL_KFE = 20.0", "within its bounds"), ("root_joint = 0.1", "places the base")] {
+        let text = SOLO_TROT.replace("FL_KFE = -1.6", bad);
+        let e = Setup::new(&GaitProblem::from_toml(&text, "solo12-trot").unwrap()).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("guess.posture") && e.contains(why), "{bad}: {e}");
+    }
 }
 
 /// The torque unit is checked and scales the torque variables: the same

@@ -10,6 +10,7 @@ pub mod simulate;
 pub mod emulate;
 pub mod demo;
 pub mod design;
+pub mod compare;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +29,8 @@ pub enum Command {
     // SUBCOMMANDS: one line per subcommand, each delegating to its module.
     /// The whole pipeline: optimize a quadruped trot, simulate it, run it on the emulated firmware, write a report.
     Demo(demo::DemoArgs),
+    /// Optimized gaits side by side: speed, stride, energy, min S_H, Floquet; S_H over the cycle in one plot (Fig. 4).
+    Compare(compare::CompareArgs),
     /// Design study: which motors and gears carry which optimized gaits (torque-speed lines, power limit, Fig. 8).
     Design(design::DesignArgs),
     /// Emulate: the firmware against the simulator over the wire protocol (software in the loop).
@@ -51,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         // DISPATCH
         Command::Demo(a) => demo::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Design(a) => design::run(a),
         Command::Emulate(a) => emulate::run(a),
         Command::Optimize(a) => optimize::run(a),

@@ -58,16 +58,19 @@ pub struct OptimizeArgs {
     pub warm: Option<PathBuf>,
 }
 
-/// The solution in `file` as a [`optimize::Solution`] of `p` (its variables
-/// without the J_s2 parameter σ, which the warm start seeds).
-fn load_warm(p: &GaitProblem, file: &std::path::Path) -> anyhow::Result<optimize::Solution> {
+/// The solution in `file` as a [`optimize::Solution`] of `p` without the
+/// J_s2 parameter σ, which the warm start seeds (a file that carries σ, the
+/// `solution.json` of a stability-weighted solve, has it dropped).
+pub fn load_warm(p: &GaitProblem, file: &std::path::Path) -> anyhow::Result<optimize::Solution> {
     let mut base = p.clone();
     base.objective.min_s_h = 0.0;
-    crate::demo::ShippedSolution::load(file)?.solution(&base).with_context(|| format!("--warm {}", file.display()))
+    let warm = || crate::demo::ShippedSolution::load(file)?.without_sigma(p)?.solution(&base);
+    warm().with_context(|| format!("--warm {}", file.display()))
 }
 
 /// Write the outputs of a solution into `dir`: `report.json`,
-/// `trajectory.json`, `solution.json` (for `--warm`), `gait.json` and plots.
+/// `trajectory.json`, `solution.json` (for `--warm`), `gait.json`, for a
+/// quadruped `s_h.json` (S_H over the cycle, for `strider compare`), and plots.
 pub fn write_outputs(sol: &optimize::Solution, name: &str, dir: &std::path::Path) -> anyhow::Result<optimize::output::Report> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let report = sol.report(name);
@@ -77,6 +80,10 @@ pub fn write_outputs(sol: &optimize::Solution, name: &str, dir: &std::path::Path
     let generator = format!("strider optimize (status {}, {} iterations)", report.status, report.iterations);
     let file = crate::demo::ShippedSolution::of(sol, generator, name);
     std::fs::write(dir.join("solution.json"), serde_json::to_string(&file)?)?;
+    let sh = optimize::output::ShCurve::of(sol);
+    if !sh.samples.is_empty() {
+        std::fs::write(dir.join("s_h.json"), serde_json::to_string(&sh)?)?;
+    }
     let table = sol.gait_table();
     table.save_json(dir.join("gait.json")).context("writing gait.json")?;
     if let Err(e) = table.validate() {

@@ -8,7 +8,10 @@
 //!    hybrid simulator ([`crate::sim`]), compare with the collocated
 //!    trajectory, and compute the largest Floquet multiplier of the cycle map
 //!    (finite-difference monodromy matrix, [`crate::sim::floquet`]) and the
-//!    indices (S_H over the cycle, [`crate::optimize::stability`]).
+//!    indices (S_H over the cycle, [`crate::optimize::stability`]). The
+//!    same for the shipped stability-weighted trot of Fig. 4
+//!    (`examples/quadruped-trot-stability-demo.toml`, J_e1 − 100 σ), set
+//!    beside the energy-optimal one ([`crate::cli::compare`]) in `fig4/`.
 //! 3. **Upload and run** its gait table on the emulated firmware over the real
 //!    wire protocol (software in the loop, [`crate::emulate::run`]) for a few
 //!    cycles, with the tracking error.
@@ -46,6 +49,11 @@ pub const TROT_TOML: &str = include_str!("../../../examples/quadruped-trot-demo.
 /// An IPOPT solution of [`TROT_TOML`] on its grid (variables `x`), the warm
 /// start of the default backend.
 pub const TROT_SOLUTION: &str = include_str!("../../../examples/quadruped-trot-demo-solution.json");
+
+/// The stability-weighted trot of Fig. 4 (J_s2 weighted with J_e1).
+pub const WEIGHTED_TOML: &str = include_str!("../../../examples/quadruped-trot-stability-demo.toml");
+/// An IPOPT solution of [`WEIGHTED_TOML`] (with its σ), on the grid of [`TROT_SOLUTION`].
+pub const WEIGHTED_SOLUTION: &str = include_str!("../../../examples/quadruped-trot-stability-demo-solution.json");
 
 /// Where the optimization starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -121,6 +129,11 @@ pub struct DemoReport {
     /// Set when the re-solve of the shipped solution did not converge and
     /// the later stages ran on the shipped solution instead: why.
     pub fallback: Option<String>,
+    /// Fig. 4: the energy-optimal trot and the shipped stability-weighted
+    /// one side by side (empty if that stage failed: `fig4_error`).
+    pub fig4: Vec<crate::cli::compare::Row>,
+    /// Why the Fig. 4 comparison is missing.
+    pub fig4_error: Option<String>,
 }
 
 fn default_backend() -> &'static str {
@@ -137,10 +150,7 @@ impl ShippedSolution {
     /// variables (another robot, schedule or grid).
     pub fn solution(&self, p: &GaitProblem) -> anyhow::Result<Solution> {
         // a solution is in full coordinates, also of a reduced-dynamics problem
-        let s = std::sync::Arc::new(optimize::Setup::new(p)?.full());
-        let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
-        let fracs = if self.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { self.fracs.clone() };
-        let tr = Transcription::new(s, &fracs);
+        let tr = self.transcription(p)?;
         anyhow::ensure!(
             self.variables == tr.n && self.x.len() == tr.n,
             "the solution has {} variables, the transcription of `{}` on its grid {} (same robot, schedule and grid needed)",
@@ -150,6 +160,28 @@ impl ShippedSolution {
         );
         let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone() };
         Ok(Solution::at(tr, self.x.clone(), outcome))
+    }
+
+    /// The full-coordinate transcription of `p` on this solution's grid.
+    pub fn transcription(&self, p: &GaitProblem) -> anyhow::Result<Transcription> {
+        let s = std::sync::Arc::new(optimize::Setup::new(p)?.full());
+        let shares: Vec<f64> = p.phases.iter().map(|ph| ph.grid_share).collect();
+        let fracs = if self.fracs.is_empty() { optimize::guess::uniform(&shares, p.grid.intervals) } else { self.fracs.clone() };
+        Ok(Transcription::new(s, &fracs))
+    }
+
+    /// Drop the J_s2 parameter σ (eq. 17-18) from a solution of `p` that
+    /// carries it (a stability-weighted gait's own `solution.json`); a
+    /// solution without it is left as it is.
+    pub fn without_sigma(mut self, p: &GaitProblem) -> anyhow::Result<Self> {
+        if p.objective.min_s_h > 0.0 {
+            let tr = self.transcription(p)?;
+            if let Some(i) = tr.sigma.filter(|&i| self.x.len() == tr.n && i < self.x.len()) {
+                self.x.remove(i);
+                self.variables = self.x.len();
+            }
+        }
+        Ok(self)
     }
 
     /// The file of a solution (its full-coordinate point and grid).
@@ -264,6 +296,25 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
             (None, Some(e.to_string()))
         }
     };
+    let energy_floquet = simulation.as_ref().and_then(|c| c.max_floquet_multiplier);
+    let (fig4, fig4_error) = match fig4(&o.out, energy_floquet) {
+        Ok(rows) => {
+            for r in &rows {
+                log(&format!(
+                    "    Fig. 4, {}: {:.4} J/m, min S_H {}, largest Floquet multiplier {}",
+                    r.label,
+                    r.energy_per_meter,
+                    r.min_s_h.map_or("-".into(), |v| format!("{v:.6}")),
+                    r.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}"))
+                ));
+            }
+            (rows, None)
+        }
+        Err(e) => {
+            log(&format!("    Fig. 4 comparison failed: {e:#}"));
+            (Vec::new(), Some(format!("{e:#}")))
+        }
+    };
     let t_sim = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     log(&format!("3/4 emulate: upload the gait table to the firmware (software in the loop) and run {} cycles", o.cycles));
@@ -297,12 +348,42 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
         emulation_error,
         stage_seconds: [t_opt, t_sim, t_emu, 0.0],
         fallback,
+        fig4,
+        fig4_error,
     };
     plots(&sol, &r, &o.out).map_err(|e| anyhow::anyhow!("writing plots: {e}"))?;
     r.stage_seconds[3] = t.elapsed().as_secs_f64();
     std::fs::write(o.out.join("report.json"), serde_json::to_string_pretty(&r)?)?;
     std::fs::write(o.out.join("report.md"), markdown(&r))?;
     Ok(r)
+}
+
+/// Fig. 4: the demo's energy-optimal trot (its outputs already in
+/// `out/optimize`, its largest Floquet multiplier `energy_floquet`) beside the
+/// shipped stability-weighted trot ([`WEIGHTED_SOLUTION`], simulated here
+/// for its multiplier), its outputs into `out/optimize-weighted`, the
+/// comparison (table, S_H of both over the cycle) into `out/fig4`.
+fn fig4(out: &Path, energy_floquet: Option<f64>) -> anyhow::Result<Vec<crate::cli::compare::Row>> {
+    use crate::cli::compare;
+    let p = GaitProblem::from_toml(WEIGHTED_TOML, "examples/quadruped-trot-stability-demo.toml")?;
+    let sh: ShippedSolution = serde_json::from_str(WEIGHTED_SOLUTION).context("examples/quadruped-trot-stability-demo-solution.json")?;
+    let sol = sh.solution(&p).context("examples/quadruped-trot-stability-demo-solution.json")?;
+    let dir = out.join("optimize-weighted");
+    crate::cli::optimize::write_outputs(&sol, &p.name, &dir)?;
+    let floquet = simulate(&sol).ok().and_then(|c| c.max_floquet_multiplier);
+    let labels = ["energy-optimal (J_e1)", "stability-weighted (J_e1 − 100 σ)"];
+    let mut rows = Vec::new();
+    let mut curves = Vec::new();
+    for ((d, label), m) in [out.join("optimize"), dir].iter().zip(labels).zip([energy_floquet, floquet]) {
+        let mut r = compare::row(d, Some(label))?;
+        r.max_floquet_multiplier = m;
+        if let Some(c) = compare::curve(d)? {
+            curves.push((label.to_string(), c));
+        }
+        rows.push(r);
+    }
+    compare::write(&out.join("fig4"), &rows, &curves, "s_h")?;
+    Ok(rows)
 }
 
 /// The plots: joint angles, S_H, contact forces over the cycle, tracking error per joint.
@@ -417,6 +498,16 @@ pub fn markdown(r: &DemoReport) -> String {
         }
         (None, Some(e)) => w(format!("The simulation failed: {e}")),
         _ => {}
+    }
+    w(String::new());
+    w("### Fig. 4: energy-optimal and stability-weighted".into());
+    w(String::new());
+    if r.fig4.is_empty() {
+        w(format!("The comparison failed: {}", r.fig4_error.as_deref().unwrap_or("no gaits")));
+    } else {
+        w("The paper's Fig. 4 sets an energy-optimal trot beside one that also maximizes the smallest S_H over the cycle (the min-max criterion J_s2, eq. 17-18, weighted with J_e1). The first row is the trot above; the second is the shipped solution of `examples/quadruped-trot-stability-demo.toml`, simulated here the same way. The weighted trot should have the higher min S_H and cost more energy per metre; the paper's largest Floquet multipliers were 664 and 630 (the weighted one slightly lower). S_H of both over the cycle: `fig4/s_h.svg`.".into());
+        w(String::new());
+        w(crate::cli::compare::markdown(&r.fig4));
     }
     w(String::new());
     w("## 3. On the emulated firmware (software in the loop)".into());

@@ -565,7 +565,9 @@ impl<F: Firmware> Device<F> {
                 self.log.gait_start_s = None;
             }
         }
-        let gait = out.mode == ControlMode::Track && !out.approaching;
+        // after a fall the simulator stands still: the firmware tracks a
+        // frozen robot, which is neither tracking nor gait cycles
+        let gait = out.mode == ControlMode::Track && !out.approaching && self.log.fell.is_none();
         if gait && self.log.start_s.is_some() && self.log.gait_start_s.is_none() {
             self.log.gait_start_s = Some(t_s);
             self.log.start_x = self.sim.q().first().copied().unwrap_or(0.0);

@@ -40,25 +40,51 @@ pub fn speed_and_step(s: &Setup, p: &GuessParams) -> (f64, f64) {
     (v, d)
 }
 
+/// The standing configuration the guess starts from ([`Setup::stand`]).
 pub(crate) fn standing(s: &Setup) -> Vec<f64> {
-    let nv = s.model.nv();
-    if s.model.name.as_str() == "biped" && nv == 7 {
-        return crate::robots::biped::standing_configuration().to_vec();
+    s.stand.clone()
+}
+
+/// A standing configuration of `model`: the built-in robot's own standing
+/// posture (`builtin` = `"biped"` or `"quadruped"`), else the neutral
+/// configuration; then the joint
+/// angles of `posture` (velocity index, rad), and the base moved vertically
+/// (world z, or the planar model's height coordinate with `contact_rows` =
+/// 2) until the lowest foot of `foot_frames` is at z = 0.
+pub(crate) fn standing_posture(
+    model: &crate::robots::RobotModel,
+    builtin: Option<&str>,
+    foot_frames: &[usize],
+    contact_rows: usize,
+    posture: &[(usize, f64)],
+) -> Vec<f64> {
+    let nv = model.nv();
+    let own = match builtin {
+        Some("biped") if nv == 7 => Some(crate::robots::biped::standing_configuration().to_vec()),
+        Some("quadruped") if nv == 18 => Some(crate::robots::quadruped::standing_configuration().to_vec()),
+        _ => None,
+    };
+    let on_ground = own.is_some() && posture.is_empty();
+    let mut q = own.unwrap_or_else(|| {
+        let mut q = vec![0.0; nv];
+        let _ = model.neutral(&mut q);
+        q
+    });
+    for &(i, a) in posture {
+        if let Some(x) = q.get_mut(i) {
+            *x = a;
+        }
     }
-    if s.model.name.as_str() == "quadruped" && nv == 18 {
-        return crate::robots::quadruped::standing_configuration().to_vec();
+    if on_ground {
+        return q;
     }
-    let mut q = vec![0.0; nv];
-    let _ = s.model.neutral(&mut q);
-    // lift the base so that the lowest foot is on the ground
     let mut data = Box::new(RobotData::new());
-    let _ = forward_kinematics(&s.model, &mut data, &q, None, None);
-    let low = s
-        .foot_frames
+    let _ = forward_kinematics(model, &mut data, &q, None, None);
+    let low = foot_frames
         .iter()
-        .filter_map(|&f| frame_placement(&s.model, &data, f).ok().map(|m| m.trans.z))
+        .filter_map(|&f| frame_placement(model, &data, f).ok().map(|m| m.trans.z))
         .fold(f64::INFINITY, f64::min);
-    let zi = if s.contact_axes.len() == 2 { 1 } else { 2 };
+    let zi = if contact_rows == 2 { 1 } else { 2 };
     if low.is_finite() {
         q[zi] -= low;
     }

@@ -315,6 +315,29 @@ pub fn firmware_identity(s: &super::Setup) -> Option<(u32, Vec<&'static str>, Ve
     Some((cfg.model_hash, fq::JOINT_NAMES.to_vec(), cfg.actuator_limits[..fq::NJ].to_vec()))
 }
 
+/// S_H over an optimized cycle (`s_h.json`): what `strider compare` overlays.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ShCurve {
+    /// The cycle's period (s).
+    pub period_s: f64,
+    /// The swing tip's largest speed `v_tip^max` (m/s) of the index.
+    pub v_tip_max: f64,
+    /// `(t, S_H)`: time (s) from the cycle start and S_H (kg·m²/s) at every
+    /// grid point, `None` where fewer than two feet are down.
+    pub samples: Vec<(f64, Option<f64>)>,
+}
+
+impl ShCurve {
+    /// The curve of `sol` with [`super::stability::DEFAULT_V_TIP_MAX`]
+    /// (no samples unless the robot's four feet are quadruped legs).
+    pub fn of(sol: &Solution) -> Self {
+        let v_tip_max = super::stability::DEFAULT_V_TIP_MAX;
+        let samples = sol.s_h_over_cycle(v_tip_max).iter().map(|x| (x.t, x.s_h.is_finite().then_some(x.s_h))).collect();
+        let total: f64 = sol.tr.phases.iter().map(|pv| sol.x[pv.t]).sum();
+        ShCurve { period_s: if sol.tr.s.half { 2.0 * total } else { total }, v_tip_max, samples }
+    }
+}
+
 /// Plots of the optimized cycle into `dir`: `heights.svg`/`.png` (hip and
 /// knee heights over the cycle, as in Fig. 3), `torques.svg`/`.png`, and for
 /// a quadruped `s_h.svg`/`.png` (S_H over the cycle, as in Fig. 4).

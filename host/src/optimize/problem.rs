@@ -328,6 +328,16 @@ pub struct GuessSpec {
     /// Hip height below the straight-leg height, as a fraction of the leg (default 0.03).
     #[serde(default)]
     pub crouch: Option<f64>,
+    /// The standing posture the guess starts from: joint angles (rad) by
+    /// coordinate name (`"joint"` or `"joint[k]"`, as in `bounds.q`), the
+    /// other joints as the built-in robot stands or, for a URDF robot, at the
+    /// model's neutral configuration; the base is then lowered or raised until
+    /// the lowest foot is on the ground. A URDF robot's neutral posture often
+    /// has straight legs, where the guess's leg inverse kinematics is singular
+    /// and may bend a knee either way: e.g. Solo-12 `FL_HFE = 0.8`,
+    /// `FL_KFE = -1.6`.
+    #[serde(default)]
+    pub posture: std::collections::BTreeMap<String, f64>,
 }
 
 /// NLP solver options.

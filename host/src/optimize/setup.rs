@@ -90,6 +90,9 @@ pub struct Setup {
     /// whose joints become dependent states while the foot is on the ground
     /// (Sect. 2.4). `None`: the full contact DAE.
     pub reduced: Option<Arc<Vec<LegChain<f64>>>>,
+    /// The standing configuration (nq = nv) the heuristic guess starts from
+    /// (`guess.posture`, lowest foot at z = 0).
+    pub stand: Vec<f64>,
 }
 
 /// Fixed or free speed.
@@ -282,7 +285,20 @@ impl Setup {
         let reduced = if p.dynamics.reduced { Some(Arc::new(leg_chains(&model, p)?)) } else { None };
         let gvec = model.gravity;
         let g = (gvec.x * gvec.x + gvec.y * gvec.y + gvec.z * gvec.z).sqrt();
+        let mut posture = Vec::new();
+        for (name, &angle) in &p.guess.posture {
+            let i = coordinate(&model, name, "guess.posture")?;
+            if i < root_nv {
+                return Err(invalid("guess.posture", format!("`{name}`: the guess places the base itself; give joint angles")));
+            }
+            if !angle.is_finite() || angle < q_bounds[i][0] || angle > q_bounds[i][1] {
+                return Err(invalid("guess.posture", format!("`{name}` = {angle}: a joint angle within its bounds")));
+            }
+            posture.push((i, angle));
+        }
+        let stand = super::guess::standing_posture(&model, p.robot.builtin.as_deref(), &foot_frames, contact_axes.len(), &posture);
         Ok(Setup {
+            stand,
             legs: p.robot.feet.iter().map(|f| crate::sim::indices::quadruped_leg(f)).collect(),
             builtin: p.robot.builtin.clone(),
             u_scale: p.solver.torque_unit,
