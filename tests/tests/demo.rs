@@ -105,3 +105,21 @@ fn a_fallen_robot_completes_no_further_cycles() {
         assert_eq!(r.cycles_completed, 4, "{r:?}");
     }
 }
+
+/// The shipped solution of the paper's 44-point trot
+/// (`examples/quadruped-trot-solution.json`, IPOPT by continuation from the
+/// demo grid) solves `examples/quadruped-trot.toml`: every constraint and
+/// bound to 1e-6 on its 43 intervals, at the problem's speed, with the
+/// paper's NLP size of Strider's transcription (BENCHMARKS "Quadruped").
+#[test]
+fn shipped_44_point_trot_solves_its_problem() {
+    let sh: ShippedSolution = serde_json::from_str(include_str!("../../examples/quadruped-trot-solution.json")).unwrap();
+    let p = GaitProblem::from_toml(include_str!("../../examples/quadruped-trot.toml"), "trot").unwrap();
+    let sol = sh.solution(&p).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!((sol.tr.n, sol.tr.phases[0].n), (5797, 43));
+    let (viol, row) = sol.tr.max_violation(&sol.x);
+    assert!(viol < 1e-6, "max violation {viol:e} at {:?}", row.map(|r| sol.tr.row_name(r)));
+    let r = sol.report("44-point trot");
+    assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
+    assert!((r.energy_per_meter - 0.1089).abs() < 1e-3, "{}", r.energy_per_meter);
+}

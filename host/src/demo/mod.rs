@@ -28,8 +28,9 @@
 //! paper's "after good starting values": from Strider's heuristic guess the
 //! continuation of `examples/quadruped-trot-demo.toml` (10, then 20 intervals)
 //! takes minutes with the exact Hessian, not the demo's few tens of seconds.
-//! (The paper's 44 grid points, `examples/quadruped-trot.toml`, do not
-//! converge yet; the demo uses the 21-point grid that does.)
+//! (The paper's 44 grid points, `examples/quadruped-trot.toml`, converge
+//! only warm-started from this grid's solution, in minutes; the demo uses
+//! the 21-point grid that converges from the guess.)
 //! `--start guess` runs that cold solve with any backend (and `--write-solution`
 //! refreshes the shipped file from it).
 
