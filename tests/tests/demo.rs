@@ -123,3 +123,39 @@ fn shipped_44_point_trot_solves_its_problem() {
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
     assert!((r.energy_per_meter - 0.1089).abs() < 1e-3, "{}", r.energy_per_meter);
 }
+
+/// The whole demo (the README's first command) with a 1 s budget for the
+/// re-solve, which then falls back to the shipped solution: every stage
+/// runs and the report folder holds the report, the optimizer's outputs and
+/// Fig. 4, the energy-optimal trot beside the shipped stability-weighted
+/// one, whose min S_H is the higher.
+#[test]
+fn the_demo_end_to_end() {
+    let out = std::env::temp_dir().join(format!("strider-demo-e2e-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = demo::DemoOptions {
+        out: out.clone(),
+        backend: None,
+        start: demo::DemoStart::Auto,
+        cycles: 2,
+        write_solution: None,
+        max_optimize_seconds: 1.0,
+        solution: None,
+    };
+    let mut lines = Vec::new();
+    let r = demo::run(&o, &mut |l| lines.push(l.to_string())).unwrap_or_else(|e| panic!("{e:#}"));
+    assert!(r.simulation.is_some(), "{:?}", r.simulation_error);
+    assert!(r.emulation.is_some(), "{:?}", r.emulation_error);
+    assert_eq!(r.fig4.len(), 2, "{:?}", r.fig4_error);
+    let (energy, weighted) = (&r.fig4[0], &r.fig4[1]);
+    assert!(weighted.min_s_h > energy.min_s_h, "{:?} vs {:?}", weighted.min_s_h, energy.min_s_h);
+    assert!(weighted.energy_per_meter > energy.energy_per_meter, "the weighted trot costs more energy");
+    assert!(energy.max_floquet_multiplier.is_some() && weighted.max_floquet_multiplier.is_some());
+    for f in ["report.md", "report.json", "optimize/gait.json", "optimize/s_h.json", "optimize-weighted/s_h.json", "fig4/compare.md"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("Fig. 4") && md.contains("stability-weighted"), "{md}");
+    assert!(lines.iter().any(|l| l.starts_with("4/4 report")), "{lines:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
