@@ -93,8 +93,9 @@ fn shipped_solution_solves_the_shipped_problem() {
 /// A robot that falls is not credited with the gait cycles that the
 /// firmware's clock goes on counting over the frozen simulator: the shipped
 /// trot falls in its first cycle (contact chatter, BENCHMARKS "Emulator"), so
-/// it completes fewer cycles than asked, and its tracking error is that of
-/// the time before the fall.
+/// it completes fewer cycles than asked. (Not zero: before the chatter error
+/// the simulator stalls behind the control clock, and those steps still
+/// count; BENCHMARKS, "The simulator falls behind the control clock".)
 #[test]
 fn a_fallen_robot_completes_no_further_cycles() {
     let table = shipped_solution().gait_table();
