@@ -215,7 +215,7 @@ impl Solution {
             actuator_margin: self.margin.clone(),
             speed_mps: d / total,
             step_length_m: if s.half { d } else { 0.5 * d },
-            period_s: if s.half { 2.0 * total } else { total },
+            period_s: self.period(),
             energy_per_meter: integrals[0] / d,
             specific_resistance: integrals[1] / (s.mass * s.g * d),
             hip_amplitude_m: amp(&hip),
@@ -315,6 +315,18 @@ pub fn firmware_identity(s: &super::Setup) -> Option<(u32, Vec<&'static str>, Ve
     Some((cfg.model_hash, fq::JOINT_NAMES.to_vec(), cfg.actuator_limits[..fq::NJ].to_vec()))
 }
 
+impl Solution {
+    /// The full cycle's period (s): the phase durations, twice for a half cycle.
+    pub fn period(&self) -> f64 {
+        let total: f64 = self.tr.phases.iter().map(|pv| self.x[pv.t]).sum();
+        if self.tr.s.half {
+            2.0 * total
+        } else {
+            total
+        }
+    }
+}
+
 /// S_H over an optimized cycle (`s_h.json`): what `strider compare` overlays.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ShCurve {
@@ -333,8 +345,7 @@ impl ShCurve {
     pub fn of(sol: &Solution) -> Self {
         let v_tip_max = super::stability::DEFAULT_V_TIP_MAX;
         let samples = sol.s_h_over_cycle(v_tip_max).iter().map(|x| (x.t, x.s_h.is_finite().then_some(x.s_h))).collect();
-        let total: f64 = sol.tr.phases.iter().map(|pv| sol.x[pv.t]).sum();
-        ShCurve { period_s: if sol.tr.s.half { 2.0 * total } else { total }, v_tip_max, samples }
+        ShCurve { period_s: sol.period(), v_tip_max, samples }
     }
 }
 
