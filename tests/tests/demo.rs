@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use strider_host::demo::{self, DemoReport, ShippedSolution, TROT_SOLUTION, TROT_TOML};
-use strider_host::emulate::{run as emulate, EmulateOptions};
+use strider_host::emulate::{run as emulate, EmulateOptions, PlantKind};
 use strider_host::optimize::{guess, GaitProblem, Setup, SolveOutcome, Solution, Status, Transcription};
 
 fn guess_solution() -> Solution {
@@ -56,6 +56,7 @@ fn simulation_floquet_and_report() {
         simulation: Some(c),
         simulation_error: None,
         emulation: None,
+        emulation_computed_torque: None,
         emulation_error: Some("not run".into()),
         stage_seconds: [0.0; 4],
         fallback: None,
@@ -91,20 +92,21 @@ fn shipped_solution_solves_the_shipped_problem() {
 }
 
 /// A robot that falls is not credited with the gait cycles that the
-/// firmware's clock goes on counting over the frozen simulator: the shipped
-/// trot falls in its first cycle (contact chatter, BENCHMARKS "Emulator"), so
-/// it completes fewer cycles than asked. (Not zero: before the chatter error
-/// the simulator stalls behind the control clock, and those steps still
-/// count; BENCHMARKS, "The simulator falls behind the control clock".)
+/// firmware's clock goes on counting over the frozen simulator: on the
+/// event-driven plant under computed torque the shipped trot falls in its
+/// first cycle (contact chatter, BENCHMARKS "Emulator"), so it completes
+/// fewer cycles than asked. (Not zero: before the chatter error the
+/// simulator stalls behind the control clock, and those steps still count;
+/// BENCHMARKS, "The simulator falls behind the control clock".)
 #[test]
 fn a_fallen_robot_completes_no_further_cycles() {
     let table = shipped_solution().gait_table();
-    let r = emulate(Some(&table), &EmulateOptions { cycles: 4, ..EmulateOptions::default() }).unwrap();
-    if r.fell {
-        assert!(r.cycles_completed < 4, "fell ({:?}) yet {} cycles completed", r.fall_reason, r.cycles_completed);
-    } else {
-        assert_eq!(r.cycles_completed, 4, "{r:?}");
-    }
+    // computed torque on the event-driven plant: this trot falls there (in
+    // contact chatter, 0.25 s into the gait), and the simulator stops
+    let opts = EmulateOptions { cycles: 4, plant: PlantKind::Events, ..EmulateOptions::default() };
+    let r = emulate(Some(&table), &opts).unwrap();
+    assert!(r.fell, "the case this test needs, a fall: {r:?}");
+    assert!(r.cycles_completed < 4, "fell ({:?}) yet {} cycles completed", r.fall_reason, r.cycles_completed);
 }
 
 /// The shipped solution of the paper's 44-point trot

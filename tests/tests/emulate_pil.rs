@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 
 use strider_host::emulate::pil::{self, PilOptions};
 use strider_host::emulate::trot_table::{trot_table, TrotParams};
-use strider_host::emulate::{run, EmulateOptions, EmulateReport};
+use strider_host::emulate::{run, EmulateOptions, EmulateReport, PlantKind};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -134,6 +134,7 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         default_stance: false,
         pil: true,
         board: Some(PathBuf::from("/nonexistent/strider-board")),
+        plant: PlantKind::default(),
         json: true,
     };
     for (a, named) in [(args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"), (args(LawArg::Ct, 0.05, false), "--kd"), (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains")] {
@@ -168,6 +169,7 @@ fn pil_cli_runs_one_cycle() {
         default_stance: false,
         pil: true,
         board: Some(elf),
+        plant: PlantKind::default(),
         json: false,
     };
     let code = cli(a);

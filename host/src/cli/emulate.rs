@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use strider_firmware::control::Law;
 
 use crate::emulate::pil::{self, PilOptions};
-use crate::emulate::{run as emulate, EmulateOptions, EmulateReport, InstructionStats};
+use crate::emulate::{run as emulate, EmulateOptions, EmulateReport, InstructionStats, PlantKind};
 use crate::gait::GaitTable;
 
 /// The torque law.
@@ -72,6 +72,11 @@ pub struct EmulateArgs {
     /// with cargo, or bring it up to date, and use its release binary).
     #[arg(long, value_name = "ELF", requires = "pil")]
     pub board: Option<PathBuf>,
+    /// The simulator the robot runs on: time-stepping (rigid contacts with
+    /// Coulomb friction, always at the control time) or the event-driven
+    /// hybrid simulator.
+    #[arg(long, value_enum, default_value_t = PlantKind::default())]
+    pub plant: PlantKind,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -100,6 +105,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         measured_contacts: a.measured_contacts,
         stand_in_table: !a.default_stance,
         kd: if a.firmware_gains { None } else { Some(a.kd) },
+        plant: a.plant,
         ..EmulateOptions::default()
     };
     let r = if a.pil {
@@ -128,6 +134,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
 fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     let how = if a.pil { "processor in the loop, board firmware in QEMU" } else { "software in the loop" };
     println!("emulate ({how}) {} — {:?}, {} cycles", a.gait.display(), a.mode, a.cycles);
+    println!("  plant:              {:?}, {:?}; robot time {:.3} s behind the control clock", r.plant, r.law, r.plant_lag_s);
     println!("  fell:               {}{}", r.fell, r.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default());
     println!("  distance walked:    {:.4} m (table: {:.4} m)", r.distance_m, r.planned_distance_m);
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);

@@ -13,8 +13,10 @@
 //!    (`examples/quadruped-trot-stability-demo.toml`, J_e1 − 100 σ), set
 //!    beside the energy-optimal one ([`crate::cli::compare`]) in `fig4/`.
 //! 3. **Upload and run** its gait table on the emulated firmware over the real
-//!    wire protocol (software in the loop, [`crate::emulate::run`]) for a few
-//!    cycles, with the tracking error.
+//!    wire protocol (software in the loop, [`crate::emulate::run`], on the
+//!    time-stepping plant) for a few cycles, with the tracking error: under
+//!    PD with the table's feed-forward torques, then once more under
+//!    computed torque.
 //! 4. **Report**: `report.md`, `report.json` and plots in the output folder,
 //!    with the optimizer's own outputs in `optimize/`.
 //!
@@ -40,6 +42,7 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::emulate::{run as emulate, EmulateOptions, EmulateReport};
+use strider_firmware::control::Law;
 use crate::optimize::output::Report;
 use crate::optimize::stability::{ShSample, DEFAULT_V_TIP_MAX};
 use crate::optimize::{self, GaitProblem, Solution, SolveOutcome, Start, Status, Transcription};
@@ -121,8 +124,10 @@ pub struct DemoReport {
     pub simulation: Option<SimCheck>,
     /// Why the simulation failed, if it did.
     pub simulation_error: Option<String>,
-    /// The emulator run.
+    /// The emulator run (PD with the table's feed-forward torques).
     pub emulation: Option<EmulateReport>,
+    /// The same run under computed torque.
+    pub emulation_computed_torque: Option<EmulateReport>,
     /// Why the emulation failed, if it did.
     pub emulation_error: Option<String>,
     /// Wall time per stage (s): optimize, simulate, emulate, report.
@@ -320,11 +325,21 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     let t = std::time::Instant::now();
     log(&format!("3/4 emulate: upload the gait table to the firmware (software in the loop) and run {} cycles", o.cycles));
     let table = sol.gait_table();
-    let opts = EmulateOptions { cycles: o.cycles, ..EmulateOptions::default() };
+    let opts = EmulateOptions { cycles: o.cycles, law: Law::PdFeedForward, ..EmulateOptions::default() };
+    let emulation_computed_torque = emulate(Some(&table), &EmulateOptions { law: Law::ComputedTorque, ..opts.clone() }).ok();
+    if let Some(r) = &emulation_computed_torque {
+        log(&format!(
+            "    computed torque: {} cycles, fell: {}{}, tracking RMS {:.4} rad",
+            r.cycles_completed,
+            r.fell,
+            r.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(),
+            r.tracking_rms_all_rad
+        ));
+    }
     let (emulation, emulation_error) = match emulate(Some(&table), &opts) {
         Ok(r) => {
             log(&format!(
-                "    {} cycles, fell: {}, tracking RMS {:.4} rad, walked {:.3} m (table {:.3} m)",
+                "    PD with feed-forward: {} cycles, fell: {}, tracking RMS {:.4} rad, walked {:.3} m (table {:.3} m)",
                 r.cycles_completed, r.fell, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m
             ));
             (Some(r), None)
@@ -346,6 +361,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
         simulation,
         simulation_error,
         emulation,
+        emulation_computed_torque,
         emulation_error,
         stage_seconds: [t_opt, t_sim, t_emu, 0.0],
         fallback,
@@ -516,10 +532,21 @@ pub fn markdown(r: &DemoReport) -> String {
     match (&r.emulation, &r.emulation_error) {
         (Some(e), _) => {
             w(format!("- upload over the emulated serial line: {} frames sent, {} retransmitted, {:.3} s; the firmware accepted the table (its model hash and actuator limits matched).", e.frames_sent, e.frames_retransmitted, e.upload_s));
+            w(format!("- the robot: the built-in quadruped on the time-stepping simulator (rigid contacts with Coulomb friction, 0.25 ms steps, always at the control time); the firmware: PD on the joints with the table's feed-forward torques, at 1 kHz."));
             w(format!("- ran {} cycles; fell: **{}**{}; final mode {}.", e.cycles_completed, e.fell, e.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(), e.final_mode));
             w(format!("- walked {:.3} m (the table plans {:.3} m).", e.distance_m, e.planned_distance_m));
             w(format!("- tracking error, all joints: RMS {:.4} rad; per joint in `tracking.png`.", e.tracking_rms_all_rad));
             w(format!("- min S_H measured by the firmware: {} kg·m²/s.", fmt_opt(e.min_s_h, 4)));
+            if let Some(c) = &r.emulation_computed_torque {
+                w(format!(
+                    "- the same table under computed torque (the firmware's model-based law): {} cycles, fell: **{}**{}, tracking RMS {:.4} rad.{}",
+                    c.cycles_completed,
+                    c.fell,
+                    c.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(),
+                    c.tracking_rms_all_rad,
+                    if c.fell { " In the runs measured so far a swing hind foot does not lift under computed torque: it scuffs, carries the robot, and the robot rolls onto it (BENCHMARKS.md, \"Emulator\")." } else { "" }
+                ));
+            }
         }
         (None, Some(e)) => w(format!("The emulation failed: {e}")),
         _ => {}

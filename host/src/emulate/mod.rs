@@ -23,12 +23,11 @@
 //! in QEMU, on the same plant, medium and scenario ([`run_with`]).
 
 pub mod pil;
+pub mod plant;
 pub mod stance;
 pub mod trot_table;
 
-use std::cell::RefCell;
 use std::collections::VecDeque;
-use std::rc::Rc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -39,7 +38,6 @@ use strider_firmware::control::approach::MAX_APPROACH_S;
 use strider_firmware::control::base::bryant_base_from_quaternion;
 use strider_firmware::control::mode::ControlMode;
 use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_config, ControlConfig, Law, Measurement, QuadrupedController};
-use strider_firmware::dynamics::ContactKind;
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 use strider_shared::gait::{Sample, TableHeader};
@@ -47,8 +45,7 @@ use strider_shared::msg::HostMsg;
 
 use crate::gait::GaitTable;
 use crate::robots::quadruped as robot;
-use crate::robots::RobotModel;
-use crate::sim::{ContactState, SimConfig, Simulator};
+pub use plant::{Plant, PlantKind};
 use crate::transport::faults::FaultConfig;
 use crate::transport::serial::SerialTransport;
 use crate::transport::sim::{Medium, Sim, SimDevice, SimFrame, SimSerialPort};
@@ -116,6 +113,8 @@ pub struct EmulateOptions {
     /// starts, while
     /// tracking; the result is [`EmulateReport::second_upload`].
     pub second_upload: Option<(Duration, TableHeader, Vec<Sample>)>,
+    /// The simulator the robot runs on.
+    pub plant: PlantKind,
 }
 
 /// The derivative gain the CLI passes by default: the firmware's default
@@ -146,6 +145,7 @@ impl Default for EmulateOptions {
             measured_contacts: false,
             configure: None,
             second_upload: None,
+            plant: PlantKind::default(),
         }
     }
 }
@@ -166,6 +166,15 @@ pub struct TransitionRecord {
 /// What a run showed.
 #[derive(Clone, Debug, Serialize)]
 pub struct EmulateReport {
+    /// The torque law (`ComputedTorque` or `PdFeedForward`).
+    pub law: String,
+    /// The simulator the robot ran on.
+    pub plant: PlantKind,
+    /// How far the simulated robot's time ended behind the control clock
+    /// (s): 0 on the time-stepping plant; on the event-driven one, the
+    /// contact events that cut its steps short (or 0 after a fall, where
+    /// the simulator stops).
+    pub plant_lag_s: f64,
     /// The robot fell: torso below 6 cm, tilted beyond 0.6 rad, or the simulation failed.
     pub fell: bool,
     /// Why it counts as fallen, if it did.
@@ -379,14 +388,12 @@ impl Firmware for Sil {
     }
 }
 
-/// Torques shared between the device and the simulator's controller hook.
-type Torques = Rc<RefCell<[f64; NJ]>>;
-
 /// The firmware on the simulated line, with the robot it drives.
 pub struct Device<F: Firmware = Sil> {
     fw: F,
-    sim: Box<Simulator<{ crate::robots::NB }, { crate::robots::NV }>>,
-    tau: Torques,
+    sim: Plant,
+    /// The joint torques held over the next period (N·m).
+    tau: [f64; NJ],
     delayed: VecDeque<Measurement<NV>>,
     rng: ChaCha8Rng,
     noise_q: f64,
@@ -464,21 +471,11 @@ impl Device {
 impl<F: Firmware> Device<F> {
     /// The standing robot driven by `fw`.
     pub fn with_firmware(fw: F, opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let model: RobotModel = robot::quadruped_quaternion()?;
-        let feet: Vec<(&str, ContactKind)> = robot::FEET.iter().map(|n| (*n, ContactKind::Point)).collect();
-        let mut sim = Simulator::new(model, &feet, SimConfig::rk4(PERIOD_US as f64 * 1e-6))?;
-        let tau: Torques = Rc::new(RefCell::new([0.0; NJ]));
-        let t2 = tau.clone();
-        sim.set_controller(move |_t: f64, _q: &[f64], _v: &[f64], _c: &[ContactState], out: &mut [f64]| {
-            for (o, t) in out.iter_mut().skip(6).zip(t2.borrow().iter()) {
-                *o = *t;
-            }
-        });
-        sim.set_state(0.0, &robot::standing_configuration_quaternion(), &[0.0; 18])?;
+        let sim = Plant::new(opts.plant, PERIOD_US as f64 * 1e-6)?;
         Ok(Device {
             fw,
-            sim: Box::new(sim),
-            tau,
+            sim,
+            tau: [0.0; NJ],
             delayed: VecDeque::new(),
             rng: ChaCha8Rng::seed_from_u64(opts.seed ^ 0xE1A7),
             noise_q: opts.noise_q,
@@ -492,8 +489,8 @@ impl<F: Firmware> Device<F> {
         })
     }
 
-    /// The simulator.
-    pub fn simulator(&self) -> &Simulator<{ crate::robots::NB }, { crate::robots::NV }> {
+    /// The emulated robot.
+    pub fn simulator(&self) -> &Plant {
         &self.sim
     }
 
@@ -537,7 +534,7 @@ impl<F: Firmware> Device<F> {
             Err(e) => {
                 // the firmware is gone: no torques, no more steps asked of it
                 self.log.failed.get_or_insert_with(|| format!("step at t = {t_s:.3} s: {e:#}"));
-                self.tau.borrow_mut().fill(0.0);
+                self.tau.fill(0.0);
                 self.steps += 1;
                 return;
             }
@@ -616,16 +613,13 @@ impl<F: Firmware> Device<F> {
                 out.tau.map(|t| (t * 1e3).round() / 1e3)
             );
         }
-        {
-            let mut tau = self.tau.borrow_mut();
-            for (t, o) in tau.iter_mut().zip(out.tau.iter()) {
-                *t = if o.is_finite() { *o as f64 } else { 0.0 };
-            }
+        for (t, o) in self.tau.iter_mut().zip(out.tau.iter()) {
+            *t = if o.is_finite() { *o as f64 } else { 0.0 };
         }
         self.steps += 1;
         if self.log.fell.is_none() {
             let t_next = self.steps as f64 * PERIOD_US as f64 * 1e-6;
-            if let Err(e) = self.sim.step(t_next) {
+            if let Err(e) = self.sim.advance(&self.tau, t_next) {
                 self.log.fell = Some(format!("simulation failed: {e}"));
             } else {
                 let q = self.sim.q();
@@ -844,7 +838,11 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         let rms: Vec<f64> = l.sum_sq.iter().map(|s| (s / n).sqrt()).collect();
         let all = (l.sum_sq.iter().sum::<f64>() / (n * NJ as f64)).sqrt();
         let q = d.sim.q();
+        let end_s = d.steps as f64 * PERIOD_US as f64 * 1e-6;
         EmulateReport {
+            law: format!("{:?}", opts.law),
+            plant: opts.plant,
+            plant_lag_s: if l.fell.is_some() { 0.0 } else { (end_s - d.sim.time()).max(0.0) },
             fell: l.fell.is_some(),
             fall_reason: l.fell.clone(),
             distance_m: if l.gait_start_s.is_some() { q.first().copied().unwrap_or(0.0) - l.start_x } else { 0.0 },
@@ -863,7 +861,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             start_s: l.start_s,
             stance: stance.clone(),
             gait_start_s: l.gait_start_s,
-            end_s: d.steps as f64 * PERIOD_US as f64 * 1e-6,
+            end_s,
             final_mode: l.mode.map_or("Idle".into(), |m| format!("{m:?}")),
             final_height_m: q.get(2).copied().unwrap_or(0.0),
             upload_s,

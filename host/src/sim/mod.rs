@@ -28,6 +28,7 @@ pub mod mode_dynamics;
 pub mod on_ground;
 pub mod simulator;
 pub mod terrain;
+pub mod time_stepping;
 pub mod trajectory;
 pub mod tree_factor;
 mod unrolled;
@@ -39,6 +40,7 @@ pub use error::SimError;
 pub use integrator::{Integrator, Ode};
 pub use simulator::Simulator;
 pub use terrain::{Flat, Heightfield, Terrain};
+pub use time_stepping::{TimeStepping, TimeSteppingConfig};
 pub use trajectory::{Sample, Trajectory};
 
 /// nalgebra, whose matrices the Floquet analysis returns.
@@ -49,4 +51,19 @@ use strider_firmware::model::Model;
 /// Whether the joint of body `i` is actuated (every joint but a floating root).
 pub fn actuated<const NB: usize, const NV: usize>(model: &Model<f64, NB, NV>, i: usize) -> bool {
     !mode_dynamics::is_floating_root(model, i)
+}
+
+/// Per velocity dof: whether it is actuated, and its effort limit (|·|, N·m
+/// or N; ∞ where the model gives none).
+pub fn actuation<const NB: usize, const NV: usize>(model: &Model<f64, NB, NV>) -> (Vec<bool>, Vec<f64>) {
+    let nv = model.nv();
+    let mut actuated_dofs = vec![false; nv];
+    let mut effort = vec![f64::INFINITY; nv];
+    for (i, b) in model.bodies.iter().enumerate() {
+        for k in 0..b.nv() {
+            actuated_dofs[b.idx_v + k] = actuated(model, i);
+            effort[b.idx_v + k] = b.effort[k].abs();
+        }
+    }
+    (actuated_dofs, effort)
 }

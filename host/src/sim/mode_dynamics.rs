@@ -95,14 +95,7 @@ impl<const NB: usize, const NV: usize> Plant<NB, NV> {
     /// A plant; `actuated`/`effort` from the model.
     pub fn new(model: Model<f64, NB, NV>, feet: Vec<Foot>, cfg: SimConfig) -> Self {
         let nv = model.nv();
-        let mut actuated = vec![false; nv];
-        let mut effort = vec![f64::INFINITY; nv];
-        for (i, b) in model.bodies.iter().enumerate() {
-            for k in 0..b.nv() {
-                actuated[b.idx_v + k] = super::actuated(&model, i);
-                effort[b.idx_v + k] = b.effort[k].abs();
-            }
-        }
+        let (actuated, effort) = super::actuation(&model);
         let nf = feet.len();
         let held = Box::new(HeldContacts::new(&model, &feet));
         Plant {
