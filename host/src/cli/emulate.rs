@@ -134,7 +134,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
 fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     let how = if a.pil { "processor in the loop, board firmware in QEMU" } else { "software in the loop" };
     println!("emulate ({how}) {} — {:?}, {} cycles", a.gait.display(), a.mode, a.cycles);
-    println!("  plant:              {:?}, {:?}; robot time {:.3} s behind the control clock", r.plant, r.law, r.plant_lag_s);
+    println!("  plant:              {:?}, {}; robot time {:.3} s behind the control clock", r.plant, r.law, r.plant_lag_s);
     println!("  fell:               {}{}", r.fell, r.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default());
     println!("  distance walked:    {:.4} m (table: {:.4} m)", r.distance_m, r.planned_distance_m);
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);

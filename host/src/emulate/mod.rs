@@ -728,20 +728,35 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
     if let (Some(table), true, false) = (table, opts.stand_in_table, opts.stand_only) {
         let first = table.samples.first().context("the table has no samples")?;
         let joints: Vec<f64> = first.q.iter().map(|x| f64::from(*x)).collect();
-        let spread = sim
-            .with_device(|d| -> anyhow::Result<f64> {
+        stance = sim
+            .with_device(|d| -> anyhow::Result<String> {
                 let (q, spread) = stance::stand_in(d.sim.model(), &joints)?;
                 if spread <= stance::MAX_FOOT_SPREAD {
                     d.sim.set_state(0.0, &q, &[0.0; NV])?;
+                    return Ok(format!("the table's first posture (feet within {:.1} mm of the ground)", spread * 1e3));
                 }
-                Ok(spread)
+                // a gait that never has four feet down (the amble): its
+                // first posture on three feet, if that stands
+                // the table's planned contacts at its first sample, as bits
+                // in the robot's foot order
+                let planned = robot::FEET.iter().enumerate().fold(0u8, |bits, (i, name)| {
+                    let down = table.feet.iter().position(|f| f == name).and_then(|k| first.contacts.get(k)).copied().unwrap_or(false);
+                    if down { bits | (1 << i) } else { bits }
+                });
+                match stance::stand_on_three(d.sim.model(), &joints, planned)? {
+                    Some(t) if t.margin >= stance::MIN_STATIC_MARGIN => {
+                        d.sim.set_state(0.0, &t.q, &[0.0; NV])?;
+                        Ok(format!(
+                            "the table's first posture on three feet ({} {:.1} mm up; centre of mass {:.1} mm inside the support triangle)",
+                            robot::FEET.get(t.lifted).copied().unwrap_or("?"),
+                            t.lift * 1e3,
+                            t.margin * 1e3
+                        ))
+                    }
+                    _ => Ok(format!("default (the table's first posture has a foot {:.1} mm above the others and does not stand on three)", spread * 1e3)),
+                }
             })
             .context("standing the robot in the table's first posture")?;
-        stance = if spread <= stance::MAX_FOOT_SPREAD {
-            format!("the table's first posture (feet within {:.1} mm of the ground)", spread * 1e3)
-        } else {
-            format!("default (the table's first posture has a foot {:.1} mm above the others)", spread * 1e3)
-        };
     }
     let uopts = UploadOptions { timeout: Duration::from_millis(100), max_retries: 20, keepalive: Duration::from_millis(5), ..UploadOptions::default() };
     let mut session = Session::new(&mut rig.transport);
