@@ -532,7 +532,7 @@ pub fn markdown(r: &DemoReport) -> String {
     match (&r.emulation, &r.emulation_error) {
         (Some(e), _) => {
             w(format!("- upload over the emulated serial line: {} frames sent, {} retransmitted, {:.3} s; the firmware accepted the table (its model hash and actuator limits matched).", e.frames_sent, e.frames_retransmitted, e.upload_s));
-            w(format!("- the robot: the built-in quadruped on the time-stepping simulator (rigid contacts with Coulomb friction, 0.25 ms steps, always at the control time); the firmware: PD on the joints with the table's feed-forward torques, at 1 kHz."));
+            w("- the robot: the built-in quadruped on the time-stepping simulator (rigid contacts with Coulomb friction, 0.25 ms steps, always at the control time); the firmware: PD on the joints with the table's feed-forward torques, at 1 kHz.".into());
             w(format!("- ran {} cycles; fell: **{}**{}; final mode {}.", e.cycles_completed, e.fell, e.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(), e.final_mode));
             w(format!("- walked {:.3} m (the table plans {:.3} m).", e.distance_m, e.planned_distance_m));
             w(format!("- tracking error, all joints: RMS {:.4} rad; per joint in `tracking.png`.", e.tracking_rms_all_rad));
