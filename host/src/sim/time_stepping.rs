@@ -16,14 +16,21 @@
 //!      `0 ≤ p_n ⊥ c_n + s ≥ 0`, `s = φ/h` above the ground (the foot may
 //!      close the gap within the step, not more) and `s = β φ/h` inside it
 //!      (a fraction `β` of a penetration is pushed out per step);
-//!    * Coulomb friction (eq. 5) with maximum dissipation: `|p_t| ≤ μ p_n`,
-//!      and `p_t = −μ p_n c_t/|c_t|` while the foot slides (`c_t ≠ 0`);
+//!    * Coulomb friction (eq. 5): `|p_t| ≤ μ p_n`, a sticking foot's
+//!      `c_t = 0` inside the cone, a sliding foot's impulse on its edge;
 //! 4. `v⁺ = v_f + M⁻¹ Jᵀ p`, `q⁺ = q ⊕ h v⁺` (the base's SE(3) exponential).
 //!
 //! The complementarity problem is solved by block Gauss–Seidel over the feet,
-//! each foot's 3 × 3 problem exactly (separate, stick, or slide with the
-//! sliding direction found by a fixed-point iteration), warm-started from
-//! the previous step's impulses.
+//! warm-started from the previous step's impulses. Each foot's 3 × 3
+//! problem: zero if it separates, else the sticking impulse if that is in
+//! the cone, else a projected Gauss–Seidel inside the block (the normal row,
+//! then the tangential pair clamped to the cone's radius). That last is
+//! Coulomb's law with maximum dissipation only where the foot's tangential
+//! block of `W` is isotropic; otherwise the sliding impulse's direction is
+//! off by the block's anisotropy. (An exact sliding solve by a fixed point
+//! on the direction came first. It was replaced on the suspicion that it
+//! made the impulses explode in the emulator; the cause was a step of
+//! round-off size, and the exact solve has not been tried again.)
 //!
 //! What this buys over the event-driven [`super::Simulator`]: there are no
 //! events, so no Zeno chatter and no stick/slip mode choice to get wrong; a
