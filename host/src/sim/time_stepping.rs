@@ -45,10 +45,7 @@ use super::contact_mode::{ContactMode, ContactState, Foot};
 use super::error::{check_finite, check_len, SimError};
 use super::terrain::{Flat, Terrain};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use strider_firmware::dynamics::{
-    compute_joint_jacobians, crba, forward_kinematics, frame_jacobian, frame_placement, nonlinear_effects, ContactKind,
-    ReferenceFrame,
-};
+use strider_firmware::dynamics::{dynamics_terms, frame_jacobian, frame_placement, ContactKind, ReferenceFrame};
 use strider_firmware::model::{Data, Model};
 
 /// The settings of [`TimeStepping`].
@@ -285,17 +282,15 @@ impl<const NB: usize, const NV: usize> TimeStepping<NB, NV> {
         super::error::check_time("h", h)?;
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (model, data) = (&self.model, &mut *self.data);
-        // 1. the free velocity
-        nonlinear_effects(model, data, &self.q, &self.v)?;
+        // 1. the free velocity; one pass gives M, the nonlinear effects and
+        // the world placements and joint columns the feet need below
+        dynamics_terms(model, data, &self.q, &self.v)?;
         let mut rhs = DVector::from_fn(nv, |i, _| self.tau[i] - data.nle[i]);
-        crba(model, data, &self.q)?;
         let m = DMatrix::from_fn(nv, nv, |i, j| data.m[i][j]);
         let chol = m.cholesky().ok_or(SimError::SingularContacts { t: self.t })?;
         chol.solve_mut(&mut rhs);
         let v_free = DVector::from_fn(nv, |i, _| self.v[i] + h * rhs[i]);
         // 2. the feet near the ground
-        forward_kinematics(model, data, &self.q, Some(&self.v), None)?;
-        compute_joint_jacobians(model, data);
         let mut active: Vec<Active> = Vec::new();
         let mut rows: Vec<[f64; NV]> = Vec::new();
         let mut jac = [[0.0; NV]; 6];
@@ -486,7 +481,7 @@ fn local_impulse(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64) -> Vector3<f64> {
 mod tests {
     use super::*;
     use crate::robots::quadruped as robot;
-    use strider_firmware::dynamics::{impulse_dynamics, Contact, ContactData};
+    use strider_firmware::dynamics::{forward_kinematics, impulse_dynamics, Contact, ContactData};
 
     const G: f64 = 9.81;
     type Quad = TimeStepping<{ crate::robots::NB }, { crate::robots::NV }>;
