@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use strider_host::demo::{self, DemoReport, ShippedSolution, TROT_SOLUTION, TROT_TOML};
-use strider_host::emulate::{run as emulate, EmulateOptions, PlantKind};
+use strider_host::emulate::{run as emulate, EmulateOptions};
 use strider_host::optimize::{guess, GaitProblem, Setup, SolveOutcome, Solution, Status, Transcription};
 
 fn guess_solution() -> Solution {
@@ -101,9 +101,17 @@ fn shipped_solution_solves_the_shipped_problem() {
 #[test]
 fn a_fallen_robot_completes_no_further_cycles() {
     let table = shipped_solution().gait_table();
-    // computed torque on the event-driven plant: this trot falls there (in
-    // contact chatter, 0.25 s into the gait), and the simulator stops
-    let opts = EmulateOptions { cycles: 4, plant: PlantKind::Events, ..EmulateOptions::default() };
+    // computed torque with the level base and the gains before the eleventh
+    // session: this trot falls with them (`OutOfRange` 0.38 s into the
+    // gait), and the simulator stops. (The tenth session used the
+    // event-driven plant, where the old law also fell; under the present law
+    // it does not fall there, and that plant's contact chatter then takes
+    // minutes.)
+    let mut opts = EmulateOptions { cycles: 4, ..EmulateOptions::default() };
+    opts.configure = Some(|c| {
+        c.ct_base = strider_firmware::control::BaseAcceleration::Level;
+        (c.ct_kp, c.ct_kd, c.ct_joint_pd) = (900.0, 60.0, 1.0);
+    });
     let r = emulate(Some(&table), &opts).unwrap();
     assert!(r.fell, "the case this test needs, a fall: {r:?}");
     assert!(r.cycles_completed < 4, "fell ({:?}) yet {} cycles completed", r.fall_reason, r.cycles_completed);

@@ -1,12 +1,13 @@
 //! Every shipped optimized trot of the quadruped (issue 7: the demo's
 //! energy-optimal trot, the stability-weighted trot of Fig. 4, the paper's
 //! 44-point trot) runs 10 cycles on the emulated firmware (software in the
-//! loop, over the wire protocol) without falling: PD on the joints with the
-//! table's feed-forward torques, on the time-stepping plant.
+//! loop, over the wire protocol) without falling, on the time-stepping
+//! plant, under both laws: PD on the joints with the table's feed-forward
+//! torques, and computed torque with the contact-consistent base.
 //!
-//! Measured (BENCHMARKS.md, "Emulator"): 10 cycles each, tracking RMS
-//! 0.013 rad, the torso covering 80–81 % of the table's planned distance. Under computed torque the same tables fall within the first
-//! cycle; that is recorded there, not asserted here.
+//! Measured (BENCHMARKS.md, "Emulator"): PD 10 cycles each, tracking RMS
+//! 0.013 rad, the torso covering 80–81 % of the table's planned distance;
+//! computed torque 10 cycles each, RMS 0.016–0.017 rad, 81–82 %.
 
 use strider_firmware::control::Law;
 use strider_host::demo::{ShippedSolution, TROT_SOLUTION, TROT_TOML, WEIGHTED_SOLUTION, WEIGHTED_TOML};
@@ -20,8 +21,32 @@ fn table(solution: &str, problem: &str) -> strider_host::gait::GaitTable {
 }
 
 fn run_pd(name: &str, solution: &str, problem: &str) -> EmulateReport {
+    run(name, solution, problem, Law::PdFeedForward)
+}
+
+fn run(name: &str, solution: &str, problem: &str, law: Law) -> EmulateReport {
     let t = table(solution, problem);
-    let r = emulate(Some(&t), &EmulateOptions { cycles: 10, law: Law::PdFeedForward, ..EmulateOptions::default() }).unwrap();
+    let mut opts = EmulateOptions { cycles: 10, law, ..EmulateOptions::default() };
+    // a tuning aid: `STRIDER_CT="pd=0.4 ctkp=400 ctkd=20 beta=0 level=1"`
+    // changes the firmware's computed-torque settings for these runs (unset:
+    // the defaults, which is what CI runs)
+    opts.configure = Some(|c| {
+        for kv in std::env::var("STRIDER_CT").unwrap_or_default().split_whitespace() {
+            let (k, v) = kv.split_once('=').unwrap();
+            let x: f32 = v.parse().unwrap_or(0.0);
+            match k {
+                "level" => c.ct_base = strider_firmware::control::BaseAcceleration::Level,
+                "beta" => c.base_null_level = x,
+                "bkp" => c.base_kp = x,
+                "bkd" => c.base_kd = x,
+                "pd" => c.ct_joint_pd = x,
+                "ctkp" => c.ct_kp = x,
+                "ctkd" => c.ct_kd = x,
+                _ => {}
+            }
+        }
+    });
+    let r = emulate(Some(&t), &opts).unwrap();
     eprintln!(
         "{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m",
         r.fell, r.fall_reason, r.cycles_completed, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m
@@ -52,5 +77,25 @@ fn the_44_point_trot_runs_10_cycles() {
         "44-point trot",
         include_str!("../../examples/quadruped-trot-solution.json"),
         include_str!("../../examples/quadruped-trot.toml"),
+    );
+}
+
+#[test]
+fn the_energy_optimal_demo_trot_runs_10_cycles_under_computed_torque() {
+    run("energy-optimal demo trot, CT", TROT_SOLUTION, TROT_TOML, Law::ComputedTorque);
+}
+
+#[test]
+fn the_stability_weighted_trot_runs_10_cycles_under_computed_torque() {
+    run("stability-weighted trot, CT", WEIGHTED_SOLUTION, WEIGHTED_TOML, Law::ComputedTorque);
+}
+
+#[test]
+fn the_44_point_trot_runs_10_cycles_under_computed_torque() {
+    run(
+        "44-point trot, CT",
+        include_str!("../../examples/quadruped-trot-solution.json"),
+        include_str!("../../examples/quadruped-trot.toml"),
+        Law::ComputedTorque,
     );
 }

@@ -222,7 +222,7 @@ pub fn run<C: core::fmt::Write>(
             let nf = contact_points(model, data, &quadruped::FOOT_FRAMES, r.contacts, &mut feet).unwrap_or(0);
             let _ = stability(model, data, feet.get(..nf).unwrap_or(&[]), forces.as_ref(), config.v_tip_max, config.ground_z);
             let t4 = sw.now();
-            let rec = record(0, strider_shared::msg::Mode::Running, strider_shared::msg::Fault::None, &r.q[..12], &r.qd[..12], &tau, &tau, Some(0.1));
+            let rec = record(0, strider_shared::msg::Mode::Running, strider_shared::msg::Fault::None, &r.q[..12], &r.qd[..12], &tau, &tau, Some(0.1), 0, None);
             link.send_telemetry(rec);
             let _ = serial.transmit(link, frame);
             let t5 = sw.now();

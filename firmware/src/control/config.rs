@@ -16,6 +16,17 @@ pub enum Law {
     ComputedTorque,
 }
 
+/// Computed torque: what the base's desired acceleration is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseAcceleration {
+    /// Zero on the position, the levelling feedback (`base_kp`, `base_kd`)
+    /// on the angles, whatever the stance legs do.
+    Level,
+    /// The levelling feedback corrected so that the feet in contact do not
+    /// accelerate (see [`super::computed_torque::contact_consistent_base`]).
+    ContactConsistent,
+}
+
 /// Everything the controller is configured with. [`ControlConfig::for_model`]
 /// gives defaults for a model; every field may be changed before
 /// [`super::Controller::new`].
@@ -37,13 +48,19 @@ pub struct ControlConfig {
     pub ct_kd: f32,
     /// Computed torque: the weight of the decentralized joint PD (`kp`, `kd`
     /// or the table's gains) added to the model's torques (0: pure computed
-    /// torque; see [`super::computed_torque`] for why the default is 1).
+    /// torque; see [`super::computed_torque`] for the step and for why the default is 0.4).
     pub ct_joint_pd: f32,
     /// Computed torque: desired base angular acceleration `−k_p (φ, θ, 0) −
     /// k_d (φ̇, θ̇, ψ̇)` keeps the torso level, 1/s².
     pub base_kp: f32,
     /// Base attitude damping, 1/s.
     pub base_kd: f32,
+    /// Computed torque: the base's desired acceleration.
+    pub ct_base: BaseAcceleration,
+    /// The contact-consistent base in the directions the feet leave free:
+    /// 0 takes the base's dynamics, 1 the levelling feedback (which the
+    /// contact forces cannot then meet), between a blend (dimensionless).
+    pub base_null_level: f32,
     /// Relative Tikhonov regularization of the contact-force solve (times the
     /// largest diagonal entry of `J_baseᵀ J_base`).
     pub force_regularization: f32,
@@ -146,11 +163,13 @@ impl ControlConfig {
             law: Law::ComputedTorque,
             kp: [6.0; MAX_JOINTS],
             kd: [DEFAULT_KD; MAX_JOINTS],
-            ct_kp: 900.0,
-            ct_kd: 60.0,
-            ct_joint_pd: 1.0,
+            ct_kp: 400.0,
+            ct_kd: 20.0,
+            ct_joint_pd: 0.4,
             base_kp: 100.0,
             base_kd: 20.0,
+            ct_base: BaseAcceleration::ContactConsistent,
+            base_null_level: 0.0,
             force_regularization: 1e-4,
             approach_speed: 0.5,
             approach_min_s: 0.2,

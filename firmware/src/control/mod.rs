@@ -73,7 +73,7 @@ pub mod stability;
 pub mod telemetry;
 pub mod touchdown;
 
-pub use config::{ControlConfig, Law};
+pub use config::{BaseAcceleration, ControlConfig, Law};
 pub use controller::{ControlError, ControlStats, Controller, StepOutput};
 pub use measurement::Measurement;
 pub use mode::{CauseExt, ControlMode, Transition};

@@ -110,6 +110,23 @@ fn standing() -> [f32; quadruped::NV] {
     q
 }
 
+/// A held reference at `q`'s joints with hip 1 moved by `hip` rad.
+fn held_reference(config: &ControlConfig, q: &[f32; quadruped::NV], contacts: u8, hip: f32) -> Reference {
+    let mut r = Reference::hold(&[0.0; MAX_JOINTS], 12, &config.kp, &config.kd, contacts);
+    r.q[..12].copy_from_slice(&q[6..]);
+    r.q[1] += hip;
+    r
+}
+
+/// `Jᵀ λ` of the contact forces `f` (all `nv` rows).
+fn jt_lambda(model: &crate::model::Model<f32, { quadruped::NB }, { quadruped::NV }>, data: &Data<f32, { quadruped::NB }, { quadruped::NV }>, f: &super::contact_forces::ContactForces) -> [f32; quadruped::NV] {
+    let mut out = [0.0f32; quadruped::NV];
+    for (p, l) in f.iter() {
+        crate::dynamics::jacobian::point_columns(model, data, p.body, p.point, |c, lin, _| out[c] += lin.dot(*l));
+    }
+    out
+}
+
 #[test]
 fn computed_torque_respects_the_base_rows() {
     // M a + nle − Jᵀλ has (nearly) zero base rows: the contact forces carry the
@@ -118,28 +135,27 @@ fn computed_torque_respects_the_base_rows() {
     let model = quadruped::model::<f32>().unwrap();
     let mut config = ControlConfig::for_model(&model);
     config.ct_joint_pd = 0.0;
+    // the level base: this test's large joint error (45 rad/s² on one hip)
+    // with the contact-consistent base makes one of three feet pull, and the
+    // forces are then a least-squares fit (tested below)
+    config.ct_base = super::BaseAcceleration::Level;
     let mut data = Data::new();
     let q = standing();
     let mut v = [0.0f32; quadruped::NV];
     v[7] = 0.5;
     v[10] = -0.3;
     for contacts in [0b1111u8, 0b1001, 0b0111] {
-        let mut r = Reference::hold(&[0.0; MAX_JOINTS], 12, &config.kp, &config.kd, contacts);
-        r.q[..12].copy_from_slice(&q[6..]);
-        r.q[1] += 0.05;
+        let r = held_reference(&config, &q, contacts, 0.05);
         let mut tau = [0.0f32; MAX_JOINTS];
         let f = computed_torque(&model, &mut data, &config, &r, &q, &v, &quadruped::FOOT_FRAMES, &mut tau).unwrap();
         assert_eq!(f.count, contacts.count_ones() as usize);
         // the whole generalized force the robot gets: τ_joints on the joints, Jᵀλ everywhere
         let full = data.tau;
-        let mut jt_lambda = [0.0f32; quadruped::NV];
-        for (p, l) in f.iter() {
-            crate::dynamics::jacobian::point_columns(&model, &data, p.body, p.point, |c, lin, _| jt_lambda[c] += lin.dot(*l));
-        }
+        let jt_lambda = jt_lambda(&model, &data, &f);
         let scale = full[..6].iter().fold(0.0f32, |m, x| m.max(x.abs()));
         let tol = if contacts == 0b1001 { 0.05 } else { 1e-3 };
         for k in 0..6 {
-            assert!((full[k] - jt_lambda[k]).abs() <= tol * scale + 1e-4, "{contacts:b} row {k}: {} vs {}", full[k], jt_lambda[k]);
+            assert!((full[k] - jt_lambda[k]).abs() <= tol * scale + 1e-4, "{contacts:b} row {k}: {} vs {} {:?}", full[k], jt_lambda[k], f.lambda);
         }
         for j in 0..12 {
             assert!((tau[j] - (full[6 + j] - jt_lambda[6 + j])).abs() < 1e-4);
@@ -161,6 +177,166 @@ fn computed_torque_respects_the_base_rows() {
     for i in 0..model.nbodies() {
         assert!((data.o_m_i[i].trans - d2.o_m_i[i].trans).norm() < 1e-6);
         assert!((data.o_m_i[i].rot.m[1][2] - d2.o_m_i[i].rot.m[1][2]).abs() < 1e-6);
+    }
+}
+
+/// Classical accelerations (world axes, m/s²) of the quadruped's feet under
+/// `(q, v, a)`, by forward kinematics: independent of the RNEA read-out.
+fn foot_accelerations(q: &[f32; quadruped::NV], v: &[f32; quadruped::NV], a: &[f32; quadruped::NV]) -> [crate::spatial::Vec3<f32>; 4] {
+    let model = quadruped::model::<f32>().unwrap();
+    let mut d = Data::new();
+    forward_kinematics(&model, &mut d, q, Some(v), Some(a)).unwrap();
+    let mut out = [crate::spatial::Vec3::zeros(); 4];
+    for (o, f) in out.iter_mut().zip(quadruped::FOOT_FRAMES) {
+        *o = crate::dynamics::frame_drift(&model, &d, f, crate::dynamics::ReferenceFrame::LocalWorldAligned).unwrap().lin;
+    }
+    out
+}
+
+#[test]
+fn contact_consistent_base_keeps_the_stance_feet_still() {
+    use super::computed_torque::{contact_consistent_base, contact_points, desired_acceleration};
+    use crate::dynamics::compute_joint_jacobians;
+    let model = quadruped::model::<f32>().unwrap();
+    let config = ControlConfig::for_model(&model);
+    let mut data = Data::new();
+    let mut q = standing();
+    q[3] = 0.05; // rolled and pitched: the levelling feedback asks for something
+    q[4] = -0.04;
+    let mut v = [0.0f32; quadruped::NV];
+    v[0] = 0.15;
+    v[4] = 0.3;
+    v[7] = 0.5;
+    v[10] = -0.3;
+    v[13] = 0.2;
+    for contacts in [0b1001u8, 0b0110, 0b0111, 0b1111] {
+        let mut r = held_reference(&config, &q, contacts, 0.05);
+        r.qdd[4] = 3.0;
+        let mut a = [0.0f32; quadruped::NV];
+        desired_acceleration(&config, &r, &q, &v, &mut a);
+        rnea(&model, &mut data, &q, Some(&v), Some(&a)).unwrap();
+        placements_from_rnea(&model, &mut data);
+        compute_joint_jacobians(&model, &mut data);
+        let mut feet = [super::contact_forces::FootPoint { foot: 0, body: 0, point: crate::spatial::Vec3::zeros() }; 4];
+        let k = contact_points(&model, &data, &quadruped::FOOT_FRAMES, contacts, &mut feet).unwrap();
+        let b: [f32; 6] = core::array::from_fn(|c| data.tau[c]);
+        let mut composite = [crate::spatial::Inertia::zeros(); quadruped::NB];
+        super::computed_torque::composite_inertias(&model, &data, &mut composite);
+        let delta = contact_consistent_base(&model, &data, &feet[..k], &b, &composite, 0.0).unwrap();
+        let mut corrected = a;
+        for (x, d) in corrected.iter_mut().zip(delta) {
+            *x += d;
+        }
+        // the residual the base can remove is removed: J_bᵀ r = 0 (normal
+        // equations); with two feet what is left is the feet's relative
+        // acceleration along the line through them, which no base motion changes
+        let normal = |acc: [crate::spatial::Vec3<f32>; 4]| {
+            let mut g = [0.0f32; 6];
+            for f in &feet[..k] {
+                crate::dynamics::jacobian::point_columns(&model, &data, f.body, f.point, |c, lin, _| {
+                    if c < 6 {
+                        g[c] += lin.dot(acc[f.foot]);
+                    }
+                });
+            }
+            g.iter().map(|x| x * x).sum::<f32>().sqrt()
+        };
+        let before = normal(foot_accelerations(&q, &v, &a));
+        let after = normal(foot_accelerations(&q, &v, &corrected));
+        assert!(before > 0.5, "{contacts:b}: the uncorrected feet accelerate ({before})");
+        assert!(after < 5e-3 * before, "{contacts:b}: J_bᵀ r {before} -> {after}");
+        if contacts == 0b1001 {
+            let acc = foot_accelerations(&q, &v, &corrected);
+            let line = (feet[1].point - feet[0].point).scale(1.0 / (feet[1].point - feet[0].point).norm());
+            let rel = acc[3] - acc[0];
+            let across = (rel - line.scale(rel.dot(line))).norm();
+            // (to the bias of the regularization, 1e-4 of the largest diagonal entry)
+            assert!(across < 3e-2 * rel.norm() + 1e-3, "relative acceleration off the line: {across} of {}", rel.norm());
+        }
+    }
+    // at rest on four feet with a level torso nothing accelerates: no correction
+    // (this checks the −g that RNEA's accelerations carry)
+    let q = standing();
+    let v = [0.0f32; quadruped::NV];
+    let r = held_reference(&config, &q, 0b1111, 0.0);
+    let mut a = [0.0f32; quadruped::NV];
+    desired_acceleration(&config, &r, &q, &v, &mut a);
+    rnea(&model, &mut data, &q, Some(&v), Some(&a)).unwrap();
+    placements_from_rnea(&model, &mut data);
+    compute_joint_jacobians(&model, &mut data);
+    let mut feet = [super::contact_forces::FootPoint { foot: 0, body: 0, point: crate::spatial::Vec3::zeros() }; 4];
+    let k = contact_points(&model, &data, &quadruped::FOOT_FRAMES, 0b1111, &mut feet).unwrap();
+    let b: [f32; 6] = core::array::from_fn(|c| data.tau[c]);
+    let mut composite = [crate::spatial::Inertia::zeros(); quadruped::NB];
+    super::computed_torque::composite_inertias(&model, &data, &mut composite);
+    let delta = contact_consistent_base(&model, &data, &feet[..k], &b, &composite, 0.0).unwrap();
+    assert!(delta.iter().all(|d| d.abs() < 1e-3), "{delta:?}");
+}
+
+#[test]
+fn base_columns_from_composite_inertias_equal_a_second_rnea() {
+    use super::computed_torque::{add_base_columns, composite_inertias};
+    use crate::dynamics::compute_joint_jacobians;
+    let model = quadruped::model::<f32>().unwrap();
+    let mut data = Data::new();
+    let mut q = standing();
+    q[3] = 0.1;
+    q[5] = -0.4;
+    q[7] += 0.3;
+    let mut v = [0.0f32; quadruped::NV];
+    v[1] = 0.2;
+    v[4] = -0.5;
+    v[9] = 1.0;
+    let mut a = [0.0f32; quadruped::NV];
+    a[8] = 4.0;
+    a[2] = -1.0;
+    let delta = [0.3f32, -0.2, 0.5, 1.5, -0.7, 2.0];
+    rnea(&model, &mut data, &q, Some(&v), Some(&a)).unwrap();
+    placements_from_rnea(&model, &mut data);
+    compute_joint_jacobians(&model, &mut data);
+    let mut composite = [crate::spatial::Inertia::zeros(); quadruped::NB];
+    composite_inertias(&model, &data, &mut composite);
+    add_base_columns(&model, &mut data, &composite, &delta);
+    let fast = data.tau;
+    for (x, d) in a.iter_mut().zip(delta) {
+        *x += d;
+    }
+    let mut d2 = Data::new();
+    rnea(&model, &mut d2, &q, Some(&v), Some(&a)).unwrap();
+    let scale = d2.tau.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    for k in 0..quadruped::NV {
+        assert!((fast[k] - d2.tau[k]).abs() < 1e-5 * scale + 1e-6, "row {k}: {} vs {}", fast[k], d2.tau[k]);
+    }
+}
+
+#[test]
+fn contact_consistent_base_meets_the_base_rows() {
+    // the directions the feet leave free take the base's dynamics: in flight
+    // RNEA's base rows vanish (nothing pushes the base), and on two feet the
+    // contact forces meet all six base rows, the moment about the line
+    // through the feet included (the level base leaves 5 % there)
+    let model = quadruped::model::<f32>().unwrap();
+    let mut config = ControlConfig::for_model(&model);
+    config.ct_joint_pd = 0.0;
+    let mut data = Data::new();
+    let mut q = standing();
+    q[3] = 0.05;
+    let mut v = [0.0f32; quadruped::NV];
+    v[7] = 0.5;
+    v[10] = -0.3;
+    for contacts in [0u8, 0b1001, 0b0110] {
+        let r = held_reference(&config, &q, contacts, 0.01);
+        let mut tau = [0.0f32; MAX_JOINTS];
+        let f = computed_torque(&model, &mut data, &config, &r, &q, &v, &quadruped::FOOT_FRAMES, &mut tau).unwrap();
+        let full = data.tau;
+        for (p, l) in f.iter() {
+            assert!(l.z > 0.0, "{contacts:b}: foot {} pulls", p.foot);
+        }
+        let jt_lambda = jt_lambda(&model, &data, &f);
+        let scale = full[..6].iter().fold(0.0f32, |m, x| m.max(x.abs())).max(model.total_mass() * 9.81);
+        for k in 0..6 {
+            assert!((full[k] - jt_lambda[k]).abs() <= 2e-3 * scale, "{contacts:b} row {k}: {} vs {}", full[k], jt_lambda[k]);
+        }
     }
 }
 
@@ -234,12 +410,14 @@ fn no_foot_pulls_on_the_ground() {
     let model = quadruped::model::<f32>().unwrap();
     let mut config = ControlConfig::for_model(&model);
     config.base_kp = 2000.0;
+    // (the level base: the contact-consistent one lets four feet fix the
+    // base, and nothing asks for that moment)
+    config.ct_base = super::BaseAcceleration::Level;
     let mut data = Data::new();
     let mut q = standing();
     q[3] = 0.3;
     let v = [0.0f32; quadruped::NV];
-    let mut r = Reference::hold(&[0.0; MAX_JOINTS], 12, &config.kp, &config.kd, 0b1111);
-    r.q[..12].copy_from_slice(&q[6..]);
+    let r = held_reference(&config, &q, 0b1111, 0.0);
     let mut tau = [0.0f32; MAX_JOINTS];
     let f = computed_torque(&model, &mut data, &config, &r, &q, &v, &quadruped::FOOT_FRAMES, &mut tau).unwrap();
     assert!(f.iter().all(|(_, l)| l.z >= 0.0), "{:?}", f.lambda);

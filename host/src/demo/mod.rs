@@ -539,12 +539,13 @@ pub fn markdown(r: &DemoReport) -> String {
             w(format!("- min S_H measured by the firmware: {} kg·m²/s.", fmt_opt(e.min_s_h, 4)));
             if let Some(c) = &r.emulation_computed_torque {
                 w(format!(
-                    "- the same table under computed torque (the firmware's model-based law): {} cycles, fell: **{}**{}, tracking RMS {:.4} rad.{}",
+                    "- the same table under computed torque (the firmware's model-based law, with the base's acceleration made consistent with the stance feet): {} cycles, fell: **{}**{}, walked {:.3} m, tracking RMS {:.4} rad.{}",
                     c.cycles_completed,
                     c.fell,
                     c.fall_reason.as_ref().map(|s| format!(" ({s})")).unwrap_or_default(),
+                    c.distance_m,
                     c.tracking_rms_all_rad,
-                    if c.fell { " In the runs measured so far a swing hind foot does not lift under computed torque: it scuffs, carries the robot, and the robot rolls onto it (BENCHMARKS.md, \"Emulator\")." } else { "" }
+                    if c.fell { " BENCHMARKS.md (\"Emulator\") has what is known about computed torque on the optimized trots and how its gains were chosen." } else { "" }
                 ));
             }
         }

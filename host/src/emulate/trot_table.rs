@@ -174,6 +174,8 @@ pub fn feed_forward(p: &TrotParams, t: f64) -> [f64; 12] {
     let Ok(model) = quadruped::model::<f32>() else { return [0.0; 12] };
     let mut config = ControlConfig::for_model(&model);
     (config.ct_kp, config.ct_kd, config.base_kp, config.base_kd, config.ct_joint_pd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    // the table's base moves by the formula above, not by the dynamics
+    config.ct_base = strider_firmware::control::BaseAcceleration::Level;
     let mut r = Reference::new();
     r.n = 12;
     r.contacts = contacts(p, t);
