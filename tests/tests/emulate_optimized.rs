@@ -25,8 +25,12 @@ fn run_pd(name: &str, solution: &str, problem: &str) -> EmulateReport {
 }
 
 fn run(name: &str, solution: &str, problem: &str, law: Law) -> EmulateReport {
+    run_with(name, solution, problem, EmulateOptions { law, ..EmulateOptions::default() })
+}
+
+fn run_with(name: &str, solution: &str, problem: &str, opts: EmulateOptions) -> EmulateReport {
     let t = table(solution, problem);
-    let mut opts = EmulateOptions { cycles: 10, law, ..EmulateOptions::default() };
+    let mut opts = EmulateOptions { cycles: 10, ..opts };
     // a tuning aid: `STRIDER_CT="pd=0.4 ctkp=400 ctkd=20 beta=0 level=1"`
     // changes the firmware's computed-torque settings for these runs (unset:
     // the defaults, which is what CI runs)
@@ -98,4 +102,20 @@ fn the_44_point_trot_runs_10_cycles_under_computed_torque() {
         include_str!("../../examples/quadruped-trot.toml"),
         Law::ComputedTorque,
     );
+}
+
+/// The demo trot under computed torque with sensor noise (1 mrad, 10
+/// mrad/s, Gaussian, two seeds) and with the contacts the robot measures
+/// instead of the table's plan: still 10 cycles. (One period of measurement
+/// delay makes it, and PD, fall in the first cycle: BENCHMARKS.md,
+/// "Emulator".)
+#[test]
+fn the_demo_trot_under_computed_torque_bears_noise_and_measured_contacts() {
+    for (label, o) in [
+        ("noise, seed 1", EmulateOptions { noise_q: 1e-3, noise_v: 1e-2, seed: 1, ..EmulateOptions::default() }),
+        ("noise, seed 2", EmulateOptions { noise_q: 1e-3, noise_v: 1e-2, seed: 2, ..EmulateOptions::default() }),
+        ("measured contacts", EmulateOptions { measured_contacts: true, ..EmulateOptions::default() }),
+    ] {
+        run_with(&format!("demo trot, CT, {label}"), TROT_SOLUTION, TROT_TOML, EmulateOptions { law: Law::ComputedTorque, ..o });
+    }
 }
