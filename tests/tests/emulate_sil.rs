@@ -94,7 +94,8 @@ fn emulate_trot_20_cycles_neither_law_falls() {
         // stances per cycle: 0.4 m in 20 cycles
         assert!(r.planned_distance_m > 0.35 && r.planned_distance_m < 0.45, "{}", r.planned_distance_m);
         // on the time-stepping plant the torso covers 0.50 m (CT, the
-        // contact-consistent base; 0.36 m with the level base) and 0.44 m
+        // contact-consistent base; 0.36 m with the level base and the
+        // former gains) and 0.44 m
         // (PD) of the 0.40 m; the event-driven plant, which falls behind the
         // control clock, covered 0.14 and 0.23 m. This table is built from
         // kinematics, not from the dynamics, and computed torque overshoots

@@ -15,8 +15,8 @@
 //!
 //! Why step 4: the acceleration feedback of step 1 becomes a torque through
 //! the model's inertia, and a swing shank of the quadruped has
-//! `I ≈ 3.2·10⁻⁵ kg·m²` about its knee, so `ct_kp = 400 /s²` is a stiffness of
-//! only 0.013 N·m/rad (the PD's is 6). Any load the model does not predict —
+//! `I ≈ 3.2·10⁻⁵ kg·m²` about its knee, so `ct_kp = 550 /s²` is a stiffness of
+//! only 0.018 N·m/rad (the PD's is 6). Any load the model does not predict —
 //! a foot planned in swing that is still on the ground, a stance foot that
 //! has lifted, a contact-force split the ground does not take — then moves
 //! the light legs freely: measured in the emulator, the law without step 4
@@ -26,11 +26,12 @@
 //! correction, so it tracks better than PD alone on the same gains
 //! (`tests/tests/emulate_sil.rs`, the standing table).
 //!
-//! The defaults (`ct_kp` 400 /s², `ct_kd` 20 /s, `ct_joint_pd` 0.4) are the
-//! ones with which the three shipped optimized trots walk 10 cycles in the
-//! emulator with the contact-consistent base, and so do their neighbours;
-//! the search is in BENCHMARKS.md ("Emulator"). With the former (900, 60, 1)
-//! all three fell in the first cycle.
+//! The defaults (`ct_kp` 550 /s², `ct_kd` 23.5 /s, `ct_joint_pd` 0.4) are
+//! the ones with which the three shipped optimized trots walk 10 cycles in
+//! the emulator with the contact-consistent base in 24 of 24 runs (8 start
+//! times and noise seeds each), and so do the neighbours (500, 22) and
+//! (600, 25); the search is in BENCHMARKS.md ("Emulator"). With the former
+//! (900, 60, 1) all three fell in the first cycle.
 //!
 //! The RNEA forward pass already has every joint transform; the world
 //! placements for the jacobians, the centre of mass and the momentum are

@@ -758,8 +758,19 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             })
             .context("standing the robot in the table's first posture")?;
     }
-    let uopts = UploadOptions { timeout: Duration::from_millis(100), max_retries: 20, keepalive: Duration::from_millis(5), ..UploadOptions::default() };
-    let mut session = Session::new(&mut rig.transport);
+    // the upload id and the first sequence number from the seed, not random:
+    // their encoded lengths set the upload's time on the simulated line, and
+    // with it the control step that takes `Start` (random ones made repeated
+    // runs of one table differ, and a chaotic gait then walk or fall)
+    let ids = opts.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let uopts = UploadOptions {
+        timeout: Duration::from_millis(100),
+        max_retries: 20,
+        keepalive: Duration::from_millis(5),
+        upload_id: Some((ids >> 16) as u16),
+        ..UploadOptions::default()
+    };
+    let mut session = Session::with_first_seq(&mut rig.transport, (ids >> 48) as u16);
     // the firmware's first step is at t = 0: hold the standing posture
     session.request(Stage::Request("Hold"), HostMsg::Hold, &uopts)?;
     let stand = Duration::from_secs_f64(opts.stand_s.max(0.0));
@@ -828,7 +839,8 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
                     let d = (start + *after).saturating_sub(session.transport().now());
                     beat(&mut session, &mut counter, d)?;
                     let t0 = session.transport().now();
-                    let r = session.upload(header, samples, &uopts, &mut |_, _| {});
+                    let second_opts = UploadOptions { upload_id: uopts.upload_id.map(|id| id.wrapping_add(1)), ..uopts };
+                    let r = session.upload(header, samples, &second_opts, &mut |_, _| {});
                     second = Some(r.map(|_| t0.as_secs_f64()).map_err(|e| e.to_string()));
                     let left = end.saturating_sub(session.transport().now());
                     beat(&mut session, &mut counter, left)?;

@@ -207,7 +207,15 @@ pub struct Session<'a, T: Transport + ?Sized> {
 impl<'a, T: Transport + ?Sized> Session<'a, T> {
     /// A session on `t`, with sequence numbers from a random start.
     pub fn new(t: &'a mut T) -> Self {
-        Session { t, seq: rand::random(), retransmissions: 0, bad_crc: 0, rto: None, telemetry: Vec::new() }
+        Self::with_first_seq(t, rand::random())
+    }
+
+    /// A session on `t` whose first sequence number is `seq`: reproducible
+    /// runs (the emulator). A message's encoded length depends on its
+    /// sequence number and upload id (postcard varints), and with it the time
+    /// the message takes on a simulated line.
+    pub fn with_first_seq(t: &'a mut T, seq: u16) -> Self {
+        Session { t, seq, retransmissions: 0, bad_crc: 0, rto: None, telemetry: Vec::new() }
     }
 
     /// The transport.
