@@ -309,3 +309,18 @@ fn emulate_tune() {
     let r = run(Some(&t), &opts).unwrap();
     show("tune", &r);
 }
+
+/// The emulator is reproducible: the same table, options and seed give the
+/// same report, run after run. (The upload id and the first sequence number
+/// came from `rand::random` until the eleventh session; their encoded
+/// lengths moved `Start` by a control step, and on a chaotic gait that
+/// decided between walking and falling.)
+#[test]
+fn emulate_runs_are_reproducible() {
+    let table = trot();
+    let opts = EmulateOptions { law: Law::ComputedTorque, cycles: 3, seed: 7, noise_q: 1e-3, noise_v: 1e-2, ..EmulateOptions::default() };
+    let a = run(Some(&table), &opts).unwrap();
+    let b = run(Some(&table), &opts).unwrap();
+    assert!(a.start_s.is_some() && a.cycles_completed >= 3, "{a:?}");
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}
