@@ -229,3 +229,42 @@ pub fn lagrangian_gradient(tr: &strider_host::optimize::Transcription, x: &[f64]
     }
     g
 }
+
+/// A tuning aid for the emulator tests: applies `key=value` pairs read from
+/// the environment variable `var` (whitespace-separated) to the firmware's
+/// settings. Unset or empty: nothing changes (what CI runs). Keys:
+/// `kv` `ptau` `pmax` `pspeed` `level` (foot placement), `spin`, `kp` `kd`
+/// (joint PD, all joints), `bkp` `bkd` (base levelling), `ctkp` `ctkd` `pd`
+/// (computed torque: acceleration gains, parallel joint PD), `beta`
+/// (`base_null_level`), `levelbase` (the level base instead of the
+/// contact-consistent one), `wait` `reach` `reachmax` (touchdown wait),
+/// `osteps` `ofactor` (overspeed monitor). Other keys are ignored.
+pub fn apply_tuning(var: &str, c: &mut strider_firmware::control::ControlConfig) {
+    for kv in std::env::var(var).unwrap_or_default().split_whitespace() {
+        let Some((k, v)) = kv.split_once('=') else { continue };
+        let x: f32 = v.parse().unwrap_or(0.0);
+        match k {
+            "kv" => c.placement_gain = x,
+            "ptau" => c.placement_tau = x,
+            "pmax" => c.placement_max = x,
+            "pspeed" => c.placement_speed = x,
+            "spin" => c.spin_up_s = x,
+            "kp" => c.kp = [x; MAX_JOINTS],
+            "kd" => c.kd = [x; MAX_JOINTS],
+            "level" => c.placement_level = x,
+            "bkp" => c.base_kp = x,
+            "bkd" => c.base_kd = x,
+            "ctkp" => c.ct_kp = x,
+            "ctkd" => c.ct_kd = x,
+            "pd" => c.ct_joint_pd = x,
+            "beta" => c.base_null_level = x,
+            "levelbase" => c.ct_base = strider_firmware::control::BaseAcceleration::Level,
+            "wait" => c.touchdown_wait_s = x,
+            "reach" => c.reach_speed = x,
+            "reachmax" => c.reach_max = x,
+            "osteps" => c.overspeed_steps = x as u16,
+            "ofactor" => c.overspeed_factor = x,
+            _ => {}
+        }
+    }
+}

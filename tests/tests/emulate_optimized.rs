@@ -34,25 +34,10 @@ fn run(name: &str, solution: &str, problem: &str, law: Law) -> EmulateReport {
 fn run_with(name: &str, solution: &str, problem: &str, opts: EmulateOptions) -> EmulateReport {
     let t = table(solution, problem);
     let mut opts = EmulateOptions { cycles: 10, ..opts };
-    // a tuning aid: `STRIDER_CT="pd=0.4 ctkp=400 ctkd=20 beta=0 level=1"`
-    // changes the firmware's computed-torque settings for these runs (unset:
-    // the defaults, which is what CI runs)
-    opts.configure = Some(|c| {
-        for kv in std::env::var("STRIDER_CT").unwrap_or_default().split_whitespace() {
-            let (k, v) = kv.split_once('=').unwrap();
-            let x: f32 = v.parse().unwrap_or(0.0);
-            match k {
-                "level" => c.ct_base = strider_firmware::control::BaseAcceleration::Level,
-                "beta" => c.base_null_level = x,
-                "bkp" => c.base_kp = x,
-                "bkd" => c.base_kd = x,
-                "pd" => c.ct_joint_pd = x,
-                "ctkp" => c.ct_kp = x,
-                "ctkd" => c.ct_kd = x,
-                _ => {}
-            }
-        }
-    });
+    // a tuning aid: `STRIDER_CT="pd=0.4 ctkp=550 ctkd=23.5 beta=0 levelbase=1"`
+    // changes the firmware's settings for these runs
+    // (`strider_tests::apply_tuning`; unset: the defaults, which CI runs)
+    opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_CT", c));
     let r = emulate(Some(&t), &opts).unwrap();
     eprintln!(
         "{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m",

@@ -271,37 +271,12 @@ fn emulate_tune() {
             "mc" => opts.measured_contacts = x != 0.0,
             "stand" => p.stand = x != 0.0,
             "bob" => p.bob = x,
-            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" | "wait" | "reach" | "reachmax" | "osteps" | "ofactor" => {}
+            "kv" | "ptau" | "pmax" | "pspeed" | "level" | "spin" | "kp" | "kd" | "bkp" | "bkd" | "ctkp" | "ctkd" | "pd" | "beta" | "levelbase" | "wait" | "reach" | "reachmax" | "osteps" | "ofactor" => {}
             _ => panic!("{k}"),
         }
     }
     // firmware settings, read again inside the (non-capturing) hook
-    opts.configure = Some(|c| {
-        for kv in std::env::var("STRIDER_TUNE").unwrap_or_default().split_whitespace() {
-            let (k, v) = kv.split_once('=').unwrap();
-            let x: f32 = v.parse().unwrap_or(0.0);
-            match k {
-                "kv" => c.placement_gain = x,
-                "ptau" => c.placement_tau = x,
-                "pmax" => c.placement_max = x,
-                "pspeed" => c.placement_speed = x,
-                "spin" => c.spin_up_s = x,
-                "kp" => c.kp = [x; strider_shared::MAX_JOINTS],
-                "kd" => c.kd = [x; strider_shared::MAX_JOINTS],
-                "level" => c.placement_level = x,
-                "bkp" => c.base_kp = x,
-                "bkd" => c.base_kd = x,
-                "ctkp" => c.ct_kp = x,
-                "ctkd" => c.ct_kd = x,
-                "wait" => c.touchdown_wait_s = x,
-                "reach" => c.reach_speed = x,
-                "reachmax" => c.reach_max = x,
-                "osteps" => c.overspeed_steps = x as u16,
-                "ofactor" => c.overspeed_factor = x,
-                _ => {}
-            }
-        }
-    });
+    opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_TUNE", c));
     let t = trot_table(&p);
     let worst = t.samples.iter().flat_map(|s| s.qd.iter().zip(t.joints.iter()).map(|(v, j)| v.abs() / j.qd_max)).fold(0.0f32, f32::max);
     let ffmax = t.samples.iter().flat_map(|s| s.tau_ff.iter()).fold(0.0f32, |a, b| a.max(b.abs()));

@@ -110,6 +110,14 @@ fn standing() -> [f32; quadruped::NV] {
     q
 }
 
+/// Two hip joints moving (rad/s): the velocity of the base-row tests.
+fn hips_moving() -> [f32; quadruped::NV] {
+    let mut v = [0.0f32; quadruped::NV];
+    v[7] = 0.5;
+    v[10] = -0.3;
+    v
+}
+
 /// A held reference at `q`'s joints with hip 1 moved by `hip` rad.
 fn held_reference(config: &ControlConfig, q: &[f32; quadruped::NV], contacts: u8, hip: f32) -> Reference {
     let mut r = Reference::hold(&[0.0; MAX_JOINTS], 12, &config.kp, &config.kd, contacts);
@@ -141,9 +149,7 @@ fn computed_torque_respects_the_base_rows() {
     config.ct_base = super::BaseAcceleration::Level;
     let mut data = Data::new();
     let q = standing();
-    let mut v = [0.0f32; quadruped::NV];
-    v[7] = 0.5;
-    v[10] = -0.3;
+    let v = hips_moving();
     for contacts in [0b1111u8, 0b1001, 0b0111] {
         let r = held_reference(&config, &q, contacts, 0.05);
         let mut tau = [0.0f32; MAX_JOINTS];
@@ -203,11 +209,9 @@ fn contact_consistent_base_keeps_the_stance_feet_still() {
     let mut q = standing();
     q[3] = 0.05; // rolled and pitched: the levelling feedback asks for something
     q[4] = -0.04;
-    let mut v = [0.0f32; quadruped::NV];
+    let mut v = hips_moving();
     v[0] = 0.15;
     v[4] = 0.3;
-    v[7] = 0.5;
-    v[10] = -0.3;
     v[13] = 0.2;
     for contacts in [0b1001u8, 0b0110, 0b0111, 0b1111] {
         let mut r = held_reference(&config, &q, contacts, 0.05);
@@ -321,9 +325,7 @@ fn contact_consistent_base_meets_the_base_rows() {
     let mut data = Data::new();
     let mut q = standing();
     q[3] = 0.05;
-    let mut v = [0.0f32; quadruped::NV];
-    v[7] = 0.5;
-    v[10] = -0.3;
+    let v = hips_moving();
     for contacts in [0u8, 0b1001, 0b0110] {
         let r = held_reference(&config, &q, contacts, 0.01);
         let mut tau = [0.0f32; MAX_JOINTS];
