@@ -4,8 +4,11 @@
 //! host) and [`Dual`] (forward-mode automatic differentiation, nestable for second
 //! derivatives) implement. The trait is deliberately small: field operations,
 //! comparisons on the value part, and the handful of elementary functions the
-//! dynamics needs. Transcendental functions come from `libm`, so the same code
+//! dynamics needs. Transcendental functions come from `libm`, except the `f32`
+//! sine and cosine ([`sincosf`], single precision throughout), so the same code
 //! computes the same numbers with and without `std`.
+
+pub mod sincosf;
 
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -166,11 +169,13 @@ impl_real_float!(
     libm::exp,
     libm::log
 );
+// f32: sine and cosine in single precision (libm's are f64 inside, which a
+// Cortex-M4F runs in software); the rest from libm
 impl_real_float!(
     f32,
-    libm::sincosf,
-    libm::sinf,
-    libm::cosf,
+    sincosf::sincosf,
+    sincosf::sinf,
+    sincosf::cosf,
     libm::sqrtf,
     libm::fabsf,
     libm::atan2f,
