@@ -10,8 +10,12 @@
 //! computed torque 10 cycles each, RMS 0.015–0.016 rad, 82–85 %. With
 //! sensor noise computed torque is not certain to walk: the weighted trot
 //! fell in 1 of 8 noise seeds (BENCHMARKS.md), so the noisy runs here are
-//! the demo trot's, with seeds that walk.
+//! the demo trot's, with seeds that walk. With one period of measurement
+//! delay PD walks them with softer knees (`DELAY_TOLERANT_KNEE`; RMS
+//! 0.018–0.019 rad, 73–76 % of the planned distance); computed torque
+//! does not.
 
+use strider_firmware::control::config::DELAY_TOLERANT_KNEE;
 use strider_firmware::control::Law;
 use strider_host::demo::{ShippedSolution, TROT_SOLUTION, TROT_TOML, WEIGHTED_SOLUTION, WEIGHTED_TOML};
 use strider_host::emulate::{run as emulate, EmulateOptions, EmulateReport, PlantKind};
@@ -95,9 +99,9 @@ fn the_44_point_trot_runs_10_cycles_under_computed_torque() {
 /// The demo trot under computed torque with sensor noise (1 mrad, 10
 /// mrad/s, Gaussian, two seeds) and with the contacts the robot measures
 /// instead of the table's plan: still 10 cycles. (The emulator is
-/// deterministic per seed; the weighted trot falls with noise seed 2.) (One period of measurement
-/// delay makes it, and PD, fall in the first cycle: BENCHMARKS.md,
-/// "Emulator".)
+/// deterministic per seed; the weighted trot falls with noise seed 2.) (One
+/// period of measurement delay makes it fall in the first cycle:
+/// BENCHMARKS.md, "Emulator".)
 #[test]
 fn the_demo_trot_under_computed_torque_bears_noise_and_measured_contacts() {
     for (label, o) in [
@@ -106,5 +110,25 @@ fn the_demo_trot_under_computed_torque_bears_noise_and_measured_contacts() {
         ("measured contacts", EmulateOptions { measured_contacts: true, ..EmulateOptions::default() }),
     ] {
         run_with(&format!("demo trot, CT, {label}"), TROT_SOLUTION, TROT_TOML, EmulateOptions { law: Law::ComputedTorque, ..o });
+    }
+}
+
+/// One period (1 ms) of measurement delay: with the default gains every
+/// optimized trot falls about 20 ms after `Start` (the swing leg's fastest
+/// mode, the knee against hip flexion, is unstable with a delay under
+/// `kp` = 6 N·m/rad: `control::config::DEFAULT_KD`). With the knees at
+/// [`DELAY_TOLERANT_KNEE`] PD walks all three for 10 cycles; the weighted
+/// trot also with sensor noise.
+#[test]
+fn pd_with_delay_tolerant_knees_walks_every_optimized_trot_with_one_period_of_delay() {
+    let delayed = |o: EmulateOptions| EmulateOptions { law: Law::PdFeedForward, delay_steps: 1, knee_gains: Some(DELAY_TOLERANT_KNEE), ..o };
+    let t44 = (include_str!("../../examples/quadruped-trot-solution.json"), include_str!("../../examples/quadruped-trot.toml"));
+    for (name, (sol, toml), o) in [
+        ("demo trot", (TROT_SOLUTION, TROT_TOML), EmulateOptions::default()),
+        ("stability-weighted trot", (WEIGHTED_SOLUTION, WEIGHTED_TOML), EmulateOptions::default()),
+        ("44-point trot", t44, EmulateOptions::default()),
+        ("stability-weighted trot, noise", (WEIGHTED_SOLUTION, WEIGHTED_TOML), EmulateOptions { noise_q: 1e-3, noise_v: 1e-2, seed: 3, ..EmulateOptions::default() }),
+    ] {
+        run_with(&format!("{name}, PD, 1 ms delay, soft knees"), sol, toml, delayed(o));
     }
 }

@@ -129,6 +129,7 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         delay: 0,
         seed: 1,
         kd,
+        knee_gains: None,
         firmware_gains,
         measured_contacts: false,
         default_stance: false,
@@ -137,7 +138,13 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         plant: PlantKind::default(),
         json: true,
     };
-    for (a, named) in [(args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"), (args(LawArg::Ct, 0.05, false), "--kd"), (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains")] {
+    let soft = EmulateArgs { knee_gains: Some(strider_firmware::control::config::DELAY_TOLERANT_KNEE), ..args(LawArg::Ct, pil::BOARD_KD, false) };
+    for (a, named) in [
+        (args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"),
+        (args(LawArg::Ct, 0.05, false), "--kd"),
+        (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains"),
+        (soft, "--knee-gains"),
+    ] {
         let err = cli(a).unwrap_err();
         assert!(format!("{err:#}").contains(named), "{named}: {err:#}");
     }
@@ -164,6 +171,7 @@ fn pil_cli_runs_one_cycle() {
         delay: 0,
         seed: 1,
         kd: pil::BOARD_KD,
+        knee_gains: None,
         firmware_gains: false,
         measured_contacts: false,
         default_stance: false,

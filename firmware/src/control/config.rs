@@ -134,20 +134,48 @@ pub struct ControlConfig {
     pub telemetry_every: u32,
 }
 
-/// Default joint damping gain (PD `kd` and the damping mode's `d`),
-/// N·m·s/rad.
+/// Default joint PD derivative gain, N·m·s/rad (with `kp` = 6 N·m/rad on
+/// every joint).
 ///
-/// A rate gain on a joint is a discrete feedback `q̇ₙ₊₁ = q̇ₙ − (kd·dt/I) q̇ₙ₋ₖ`
-/// with `k` periods of measurement delay, `I` the inertia the joint moves.
-/// Without delay it is stable for `kd·dt/I < 2`, with one period of delay
-/// (`z² − z + kd·dt/I = 0`) only for `kd·dt/I < 1`. The lightest load is a
-/// swing shank of the quadruped about its knee, `I ≈ 3.2·10⁻⁵ kg·m²`, so at
-/// 1 kHz `kd < 0.064` (no delay) and `kd < 0.032` (one period). 0.02 gives
-/// `kd·dt/I ≈ 0.63`: a margin of 3.2 without delay and 1.6 with one period
-/// of delay; with `kp = 6` it is a damping ratio `kd / (2 √(kp I)) ≈ 0.7` on
-/// the shank. (The former 0.15 is `kd·dt/I ≈ 4.7`: unstable.) A heavier
-/// robot or a slower rate takes a larger `kd` in proportion to `I / dt`.
+/// A joint PD loop is a discrete feedback: the torque, held for one period
+/// `dt`, comes from the state `k` periods old. On a mode of joint-space
+/// inertia `λ` it is `w' = w − a w₋ₖ − b q₋ₖ` with `a = kd·dt/λ`,
+/// `b = kp·dt²/λ`. The fastest mode of a swing leg is not the shank about
+/// the knee (`M_kk ≈ 3.3·10⁻⁵ kg·m²`) but the knee against hip flexion, the
+/// smallest eigenvalue of the leg's 3 × 3 joint-space inertia: 1.9·10⁻⁵
+/// kg·m² standing, 1.1·10⁻⁵ in the optimized trots' postures. There, at
+/// 1 kHz, `a ≈ 1.8` and `b ≈ 0.55`:
+/// - without delay (`k = 0`) the loop is stable (spectral radius 0.79 on
+///   that mode, 0.98 over all modes of the leg, the slow ones);
+/// - **with one period of delay it is not** (radius 1.46 on the worst leg
+///   and posture), and no `kd` with `kp = 6` makes it so. In the emulator
+///   the optimized trots fall 20 ms after `Start` with `--delay 1`.
+/// - Knee gains of 2 N·m/rad and 0.006 N·m·s/rad ([`DELAY_TOLERANT_KNEE`])
+///   are stable with one period (radius 0.99, the slow hip modes), not with
+///   two. They walk the optimized trots with one period of delay, at a cost
+///   in tracking without delay (BENCHMARKS.md, "Emulator").
+///
+/// (`firmware/src/control/tests.rs`,
+/// `the_swing_leg_under_default_pd_needs_soft_knees_for_one_period_of_delay`,
+/// simulates the linearized loop on the model's CRBA inertia. The earlier
+/// design rule here took `M_kk` for the inertia and ignored `kp`, and so
+/// claimed stability with one period of delay.)
 pub const DEFAULT_KD: f32 = 0.02;
+
+/// PD gains `(kp N·m/rad, kd N·m·s/rad)` for the knees of the built-in
+/// quadruped (`quadruped::KNEES`) that keep a swing leg stable with one
+/// period of measurement delay at 1 kHz (see [`DEFAULT_KD`]); the hips keep
+/// the defaults.
+pub const DELAY_TOLERANT_KNEE: (f32, f32) = (2.0, 0.006);
+
+/// Default damping-mode coefficient `d` (`τ = −d q̇`), N·m·s/rad.
+///
+/// Damping alone is `w' = w − a w₋ₖ`, `a = d·dt/λ`: stable for `a < 2`
+/// without delay and for `a < 1` with one period. On the fastest swing-leg
+/// mode (`λ ≈ 1.1·10⁻⁵ kg·m²`, see [`DEFAULT_KD`]) 0.006 gives `a ≈ 0.55`,
+/// stable either way; the former 0.02 (`a ≈ 1.8`) was not with one period
+/// of delay.
+pub const DEFAULT_DAMPING: f32 = 0.006;
 
 impl ControlConfig {
     /// Defaults for a model with a floating base and `nv − 6` actuated joints:
@@ -182,7 +210,7 @@ impl ControlConfig {
             touchdown_wait_s: 0.0,
             reach_speed: 0.05,
             reach_max: 0.015,
-            damping: DEFAULT_KD,
+            damping: DEFAULT_DAMPING,
             actuators,
             tilt_max: 0.7,
             s_h_min: -0.05,

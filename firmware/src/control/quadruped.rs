@@ -33,6 +33,8 @@ pub const JOINT_NAMES: [&str; NJ] = [
     "FL_HIP_ABD", "FL_HIP_FLEX", "FL_KNEE", "FR_HIP_ABD", "FR_HIP_FLEX", "FR_KNEE", "HL_HIP_ABD", "HL_HIP_FLEX", "HL_KNEE",
     "HR_HIP_ABD", "HR_HIP_FLEX", "HR_KNEE",
 ];
+/// The knees' indices among the actuated joints ([`JOINT_NAMES`] order).
+pub const KNEES: [usize; NFEET] = [2, 5, 8, 11];
 /// Hip height of the standing posture (m), the host's `STANDING_HEIGHT`.
 pub const STANDING_HEIGHT: f64 = 0.12;
 

@@ -427,19 +427,121 @@ fn no_foot_pulls_on_the_ground() {
     assert!(tau.iter().all(|t| t.is_finite()));
 }
 
+type M3 = [[f64; 3]; 3];
+
+fn mat3_inverse(m: &M3) -> M3 {
+    let c = |r: usize, k: usize| {
+        let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
+        m[r1][k1] * m[r2][k2] - m[r1][k2] * m[r2][k1]
+    };
+    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+    core::array::from_fn(|r| core::array::from_fn(|k| c(k, r) / det))
+}
+
+fn mat3_apply(m: &M3, x: [f64; 3]) -> [f64; 3] {
+    core::array::from_fn(|r| m[r][0] * x[0] + m[r][1] * x[1] + m[r][2] * x[2])
+}
+
+fn norm3(x: [f64; 3]) -> f64 {
+    libm::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+}
+
+/// The smallest eigenvalue of a symmetric positive definite 3 × 3 matrix
+/// (power iteration on its inverse).
+fn smallest_eigenvalue(m: &M3) -> f64 {
+    let mi = mat3_inverse(m);
+    let mut x = [1.0, 0.7, -0.4];
+    let mut l = 0.0;
+    for _ in 0..500 {
+        let y = mat3_apply(&mi, x);
+        l = norm3(y) / norm3(x);
+        x = y.map(|v| v / norm3(y));
+    }
+    1.0 / l
+}
+
+/// Growth over `steps` control periods of the joint PD loop of one swing leg
+/// (3 joints, base fixed), linearized: `M q̈ = −Kp q − Kd q̇` with the
+/// torques held over each period (exact zero-order hold for constant `M`)
+/// and computed from the state `delay` (≤ 3) periods old. Returns
+/// `‖x_steps‖ / ‖x_0‖`, `x = (q, dt·q̇)`, and `‖q̇_steps‖ / ‖q̇_0‖`, from an
+/// error in angle and rate on every joint.
+fn swing_leg_growth(m: &M3, kp: [f64; 3], kd: [f64; 3], dt: f64, delay: usize, steps: usize) -> (f64, f64) {
+    let mi = mat3_inverse(m);
+    let (mut q, mut v) = ([1e-3, -1e-3, 1e-3], [0.1, 0.1, -0.1]);
+    let mut past = [(q, v); 4];
+    let (n0, v0) = (norm3(q) + dt * norm3(v), norm3(v));
+    for n in 0..steps {
+        past[n % 4] = (q, v);
+        let (qo, vo) = past[(n + 4 - delay) % 4];
+        let a = mat3_apply(&mi, core::array::from_fn(|i| -(kp[i] * qo[i] + kd[i] * vo[i])));
+        for i in 0..3 {
+            q[i] += v[i] * dt + a[i] * (0.5 * dt * dt);
+            v[i] += a[i] * dt;
+        }
+    }
+    ((norm3(q) + dt * norm3(v)) / n0, norm3(v) / v0)
+}
+
+/// The fastest mode of a swing leg is not the shank about the knee
+/// (`M_kk ≈ 3.3·10⁻⁵ kg·m²`) but the knee against hip flexion, the smallest
+/// eigenvalue of the leg's joint-space inertia: `1.9·10⁻⁵ kg·m²` at the
+/// standing posture (CRBA), down to `1.1·10⁻⁵` in the optimized trots'
+/// postures. The default PD (`kp = 6`, `kd = 0.02` on every
+/// joint) is stable there at 1 kHz without delay and unstable with one
+/// period of measurement delay; knee gains of 2 N·m/rad and 0.006
+/// N·m·s/rad make it stable with one period (config.rs, `DEFAULT_KD`,
+/// `DELAY_TOLERANT_KNEE`, `DEFAULT_DAMPING`;
+/// the emulator shows the same, `tests/tests/emulate_optimized.rs`).
 #[test]
-fn default_kd_is_stable_on_the_lightest_joint_with_one_period_of_delay() {
-    // the shank about the knee axis (y): I_com,yy + m (com_x² + com_z²)
-    let model = quadruped::model::<f32>().unwrap();
-    let config = ControlConfig::for_model(&model);
-    let shank = &model.bodies[2].inertia;
-    let c = shank.com;
-    let i = shank.inertia_com.col(1).y + shank.mass * (c.x * c.x + c.z * c.z);
-    assert!((i - 3.2e-5).abs() < 0.2e-5, "I = {i}");
-    let k = config.kd[0] * config.dt() / i;
-    // stable with one period of delay below 1; keep a margin of 1.5
-    assert!(k < 1.0 / 1.5, "kd·dt/I = {k}");
-    assert!(config.damping * config.dt() / i < 1.0 / 1.5);
+fn the_swing_leg_under_default_pd_needs_soft_knees_for_one_period_of_delay() {
+    use crate::dynamics::crba;
+    let model = quadruped::model::<f64>().unwrap();
+    let config = ControlConfig::for_model(&quadruped::model::<f32>().unwrap());
+    let mut data: Data<f64, { quadruped::NB }, { quadruped::NV }> = Data::default();
+    let q = standing().map(|x| x as f64);
+    crba(&model, &mut data, &q).unwrap();
+    let dt = config.dt() as f64;
+    let mut smallest = f64::INFINITY;
+    for leg in 0..4 {
+        let j = 6 + 3 * leg;
+        let m: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|c| data.m[j + r][j + c]));
+        smallest = smallest.min(smallest_eigenvalue(&m));
+        assert!((m[2][2] - 3.3e-5).abs() < 0.2e-5, "knee M_kk = {}", m[2][2]);
+        let gains = |k: &[f32; MAX_JOINTS]| -> [f64; 3] { core::array::from_fn(|i| k[3 * leg + i] as f64) };
+        let (kp, kd) = (gains(&config.kp), gains(&config.kd));
+        // 2 s of control periods: decays by > 10⁶ or grows by > 10⁶
+        let steps = 2000;
+        let g0 = swing_leg_growth(&m, kp, kd, dt, 0, steps).0;
+        let g1 = swing_leg_growth(&m, kp, kd, dt, 1, steps).0;
+        assert!(g0 < 1e-6, "leg {leg}: the default PD without delay grows by {g0:e}");
+        assert!(g1 > 1e6, "leg {leg}: the default PD with one period of delay decays ({g1:e}): update the notes");
+        assert_eq!(quadruped::KNEES[leg], 3 * leg + 2);
+        assert!(quadruped::JOINT_NAMES[quadruped::KNEES[leg]].ends_with("_KNEE"));
+        let soft = |k: [f64; 3], knee: f64| [k[0], k[1], knee];
+        let (knee_kp, knee_kd) = super::config::DELAY_TOLERANT_KNEE;
+        let (skp, skd) = (soft(kp, knee_kp as f64), soft(kd, knee_kd as f64));
+        let g1s = swing_leg_growth(&m, skp, skd, dt, 1, steps).0;
+        assert!(g1s < 1e-6, "leg {leg}: soft knees with one period of delay grow by {g1s:e}");
+        let g2s = swing_leg_growth(&m, skp, skd, dt, 2, steps).0;
+        assert!(g2s > 1.0, "leg {leg}: two periods of delay are beyond even the soft knees ({g2s:e})");
+    }
+    assert!((smallest - 1.88e-5).abs() < 0.1e-5, "smallest leg inertia {smallest}");
+    // the damping mode alone (−d q̇, no stiffness) with one period of delay
+    let mut worst_old = 0.0f64;
+    for leg in 0..4 {
+        let j = 6 + 3 * leg;
+        let m: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|c| data.m[j + r][j + c]));
+        let d = config.damping as f64;
+        for delay in [0, 1] {
+            let g = swing_leg_growth(&m, [0.0; 3], [d; 3], dt, delay, 2000).1;
+            // no stiffness: the rates die out, the angles stay where they end
+            assert!(g < 1e-6, "leg {leg}: damping mode with {delay} periods of delay grows by {g:e}");
+        }
+        worst_old = worst_old.max(swing_leg_growth(&m, [0.0; 3], [0.02; 3], dt, 1, 2000).1);
+    }
+    // the former d = 0.02 grew on the front legs (their fast mode is lighter)
+    assert!(worst_old > 1e6, "the former d = 0.02 with one period of delay: {worst_old:e}");
 }
 
 /// Foot placement: a torso drifting sideways at 0.2 m/s with kv = 0.1 s

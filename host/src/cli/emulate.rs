@@ -50,10 +50,16 @@ pub struct EmulateArgs {
     /// Seed of the noise and the fault injection.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Joint derivative gain and damping coefficient, N·m·s/rad.
+    /// Joint PD derivative gain, N·m·s/rad (the damping mode keeps the
+    /// firmware's coefficient).
     #[arg(long, default_value_t = crate::emulate::STABLE_KD)]
     pub kd: f32,
-    /// Use the firmware's default kd (0.15) and damping (0.1) instead of --kd.
+    /// PD gains of the four knees, `KP,KD` (N·m/rad, N·m·s/rad), instead of
+    /// the defaults; `2,0.006` keeps the swing legs stable with `--delay 1`
+    /// (`control::config::DELAY_TOLERANT_KNEE`).
+    #[arg(long, value_name = "KP,KD", value_parser = parse_gains)]
+    pub knee_gains: Option<(f32, f32)>,
+    /// Use the firmware's default gains (`ControlConfig::for_model`) instead of --kd.
     #[arg(long)]
     pub firmware_gains: bool,
     /// Give the controller the simulated foot contacts instead of the table's.
@@ -82,8 +88,25 @@ pub struct EmulateArgs {
     pub json: bool,
 }
 
+/// `KP,KD`: two finite, non-negative gains.
+fn parse_gains(s: &str) -> Result<(f32, f32), String> {
+    let (p, d) = s.split_once(',').ok_or_else(|| format!("expected KP,KD (two numbers and a comma), got {s:?}"))?;
+    let num = |name: &str, x: &str| -> Result<f32, String> {
+        let v: f32 = x.trim().parse().map_err(|e| format!("{name} {x:?}: {e}"))?;
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("{name} must be finite and not negative, got {v}"))
+        }
+    };
+    Ok((num("KP", p)?, num("KD", d)?))
+}
+
 /// Runs `strider emulate`.
 pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
+    if !(a.kd.is_finite() && a.kd >= 0.0) {
+        anyhow::bail!("--kd must be finite and not negative, got {}", a.kd);
+    }
     for (name, p) in [("--loss", a.loss), ("--corrupt", a.corrupt)] {
         if !(0.0..=1.0).contains(&p) {
             anyhow::bail!("{name} must be a probability in [0, 1], got {p}");
@@ -105,6 +128,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         measured_contacts: a.measured_contacts,
         stand_in_table: !a.default_stance,
         kd: if a.firmware_gains { None } else { Some(a.kd) },
+        knee_gains: a.knee_gains,
         plant: a.plant,
         ..EmulateOptions::default()
     };
@@ -162,5 +186,20 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     }
     if r.missed_transitions > 0 {
         println!("    and {} more the telemetry did not show (its transition counter skipped them)", r.missed_transitions);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_gains;
+
+    #[test]
+    fn knee_gains_parse_and_bad_ones_are_named() {
+        assert_eq!(parse_gains("2,0.006"), Ok((2.0, 0.006)));
+        assert_eq!(parse_gains(" 3 , 0.01 "), Ok((3.0, 0.01)));
+        for (bad, names) in [("2", "KP,KD"), ("x,0.1", "KP"), ("2,NaN", "KD"), ("-1,0.1", "KP"), ("2,inf", "KD")] {
+            let e = parse_gains(bad).unwrap_err();
+            assert!(e.contains(names), "{bad}: {e}");
+        }
     }
 }

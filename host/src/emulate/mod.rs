@@ -97,11 +97,18 @@ pub struct EmulateOptions {
     /// instead of the default stand; the firmware holds that posture until
     /// `Start`.
     pub stand_in_table: bool,
-    /// Joint PD derivative gain and damping-mode coefficient (N·m·s/rad) the
-    /// firmware is configured with; `None`: the firmware's defaults
-    /// (`control::config::DEFAULT_KD`, 0.02 for both, stable at 1 kHz on the
-    /// quadruped's shank with one period of delay: kd·dt/I ≈ 0.63 < 1).
+    /// Joint PD derivative gain (N·m·s/rad, every joint) the firmware is
+    /// configured with; `None`: the firmware's defaults. The damping mode's
+    /// coefficient stays the firmware's (`control::config::DEFAULT_DAMPING`).
+    /// `DEFAULT_KD` (0.02) is stable at 1 kHz without measurement delay,
+    /// not with one period (see its notes; `configure` can soften the knees
+    /// with `DELAY_TOLERANT_KNEE`).
     pub kd: Option<f32>,
+    /// PD gains `(kp N·m/rad, kd N·m·s/rad)` of the four knees instead of
+    /// the defaults, applied after `kd`: e.g.
+    /// `control::config::DELAY_TOLERANT_KNEE` for a loop with a period of
+    /// measurement delay.
+    pub knee_gains: Option<(f32, f32)>,
     /// Give the controller the simulator's foot contacts (a contact sensor)
     /// instead of the table's planned ones.
     pub measured_contacts: bool,
@@ -118,8 +125,8 @@ pub struct EmulateOptions {
 }
 
 /// The derivative gain the CLI passes by default: the firmware's default
-/// (kd·dt/I ≈ 0.63 on the quadruped's shank at 1 kHz, damping ratio ≈ 0.7
-/// with kp = 6; see `control::config::DEFAULT_KD`).
+/// (`control::config::DEFAULT_KD`: stable at 1 kHz without measurement
+/// delay, not with one period).
 pub const STABLE_KD: f32 = strider_firmware::control::config::DEFAULT_KD;
 
 impl Default for EmulateOptions {
@@ -142,6 +149,7 @@ impl Default for EmulateOptions {
             nan_after_start: None,
             stand_only: false,
             kd: Some(STABLE_KD),
+            knee_gains: None,
             measured_contacts: false,
             configure: None,
             second_upload: None,
@@ -343,7 +351,13 @@ impl Sil {
         let mut config = ControlConfig::for_model(&fw_model);
         if let Some(kd) = opts.kd {
             config.kd = [kd; strider_shared::MAX_JOINTS];
-            config.damping = kd;
+        }
+        if let Some((kp, kd)) = opts.knee_gains {
+            for k in quadruped::KNEES {
+                if let (Some(p), Some(d)) = (config.kp.get_mut(k), config.kd.get_mut(k)) {
+                    (*p, *d) = (kp, kd);
+                }
+            }
         }
         if let Some(f) = opts.configure {
             f(&mut config);

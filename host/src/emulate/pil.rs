@@ -58,8 +58,8 @@ use crate::gait::GaitTable;
 
 /// The board's link watchdog (`firmware/board/src/main.rs`), the one PIL runs with.
 pub const BOARD_WATCHDOG: Duration = Duration::from_millis(40);
-/// The board's joint derivative gain and damping: the control crate's
-/// default, which the board runs (`quadruped_controller(None)`).
+/// The board's joint derivative gain: the control crate's default (its
+/// damping mode has the crate's default too), which the board runs (`quadruped_controller(None)`).
 pub const BOARD_KD: f32 = STABLE_KD;
 
 const FRAME_MAX: usize = encoded_max(MAX_ENVELOPE);
@@ -468,8 +468,11 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
     if opts.law != Law::ComputedTorque {
         bail!("--pil runs the board firmware's law, computed torque; --mode pd is software in the loop only");
     }
+    if opts.knee_gains.is_some() {
+        bail!("--pil runs the board firmware's gains; --knee-gains is software in the loop only");
+    }
     if opts.kd != Some(BOARD_KD) {
-        bail!("--pil runs the board firmware's gains (kd = damping = {BOARD_KD} N·m·s/rad, the control crate's defaults); --kd and --firmware-gains are software in the loop only");
+        bail!("--pil runs the board firmware's gains (kd = {BOARD_KD} N·m·s/rad, the control crate's default); --kd and --firmware-gains are software in the loop only");
     }
     Ok(())
 }
@@ -477,7 +480,7 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
 /// Runs the scenario of [`super::run`] with the board firmware in QEMU.
 ///
 /// The board's controller is the one it was built with: computed torque, kd
-/// and damping [`BOARD_KD`], watchdog [`BOARD_WATCHDOG`]. Options that would
+/// [`BOARD_KD`], the default damping, watchdog [`BOARD_WATCHDOG`]. Options that would
 /// need another firmware build are errors (`--mode pd`, another `--kd`);
 /// `opts.watchdog` is taken as the board's.
 pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions, o: &PilOptions) -> anyhow::Result<EmulateReport> {
