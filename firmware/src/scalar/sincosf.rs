@@ -47,7 +47,10 @@ fn cos_kernel(r: f32) -> f32 {
 }
 
 /// `(sin x, cos x)`, radians.
-#[inline]
+///
+/// Not inlined: one copy on the board (inlined at the control step's 15
+/// call sites it saved about 100 instructions and cost 4.6 kB of flash).
+#[inline(never)]
 pub fn sincosf(x: f32) -> (f32, f32) {
     // `!(a <= b)` is also true for NaN
     if !(libm::fabsf(x) <= REDUCE_MAX) {
