@@ -540,7 +540,7 @@ fn the_swing_leg_under_default_pd_needs_soft_knees_for_one_period_of_delay() {
         }
         worst_old = worst_old.max(swing_leg_growth(&m, [0.0; 3], [0.02; 3], dt, 1, 2000).1);
     }
-    // the former d = 0.02 grew on the front legs (their fast mode is lighter)
+    // the former d = 0.02 grows on some leg at this posture (on FL; HL decays)
     assert!(worst_old > 1e6, "the former d = 0.02 with one period of delay: {worst_old:e}");
 }
 
