@@ -148,7 +148,8 @@ pub struct ControlConfig {
 /// - without delay (`k = 0`) the loop is stable (spectral radius 0.79 on
 ///   that mode, 0.98 over all modes of the leg, the slow ones);
 /// - **with one period of delay it is not** (radius 1.46 on the worst leg
-///   and posture), and no `kd` with `kp = 6` makes it so. In the emulator
+///   and posture), and with `kp = 6` no `kd` from 0.003 to 0.02 brings the
+///   fast mode's radius under 1.2. In the emulator
 ///   the optimized trots fall 20 ms after `Start` with `--delay 1`.
 /// - Knee gains of 2 N·m/rad and 0.006 N·m·s/rad ([`DELAY_TOLERANT_KNEE`])
 ///   are stable with one period (radius 0.99, the slow hip modes), not with

@@ -101,8 +101,7 @@ pub struct EmulateOptions {
     /// configured with; `None`: the firmware's defaults. The damping mode's
     /// coefficient stays the firmware's (`control::config::DEFAULT_DAMPING`).
     /// `DEFAULT_KD` (0.02) is stable at 1 kHz without measurement delay,
-    /// not with one period (see its notes; `configure` can soften the knees
-    /// with `DELAY_TOLERANT_KNEE`).
+    /// not with one period (see its notes, and `knee_gains`).
     pub kd: Option<f32>,
     /// PD gains `(kp N·m/rad, kd N·m·s/rad)` of the four knees instead of
     /// the defaults, applied after `kd`: e.g.
