@@ -429,31 +429,26 @@ fn no_foot_pulls_on_the_ground() {
 
 type M3 = [[f64; 3]; 3];
 
-fn mat3_inverse(m: &M3) -> M3 {
-    let c = |r: usize, k: usize| {
-        let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
-        m[r1][k1] * m[r2][k2] - m[r1][k2] * m[r2][k1]
-    };
-    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
-    core::array::from_fn(|r| core::array::from_fn(|k| c(k, r) / det))
-}
-
-fn mat3_apply(m: &M3, x: [f64; 3]) -> [f64; 3] {
-    core::array::from_fn(|r| m[r][0] * x[0] + m[r][1] * x[1] + m[r][2] * x[2])
+/// `M⁻¹ x` for a symmetric positive definite `M` (the crate's Cholesky).
+fn spd_solve(m: &M3, x: [f64; 3]) -> [f64; 3] {
+    let mut l = *m;
+    crate::dynamics::linalg::cholesky(&mut l, 3).unwrap();
+    let mut y = x;
+    crate::dynamics::linalg::cholesky_solve(&l, 3, &mut y);
+    y
 }
 
 fn norm3(x: [f64; 3]) -> f64 {
-    libm::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    crate::spatial::Vec3::new(x[0], x[1], x[2]).norm()
 }
 
 /// The smallest eigenvalue of a symmetric positive definite 3 × 3 matrix
 /// (power iteration on its inverse).
 fn smallest_eigenvalue(m: &M3) -> f64 {
-    let mi = mat3_inverse(m);
     let mut x = [1.0, 0.7, -0.4];
     let mut l = 0.0;
     for _ in 0..500 {
-        let y = mat3_apply(&mi, x);
+        let y = spd_solve(m, x);
         l = norm3(y) / norm3(x);
         x = y.map(|v| v / norm3(y));
     }
@@ -467,14 +462,13 @@ fn smallest_eigenvalue(m: &M3) -> f64 {
 /// `‖x_steps‖ / ‖x_0‖`, `x = (q, dt·q̇)`, and `‖q̇_steps‖ / ‖q̇_0‖`, from an
 /// error in angle and rate on every joint.
 fn swing_leg_growth(m: &M3, kp: [f64; 3], kd: [f64; 3], dt: f64, delay: usize, steps: usize) -> (f64, f64) {
-    let mi = mat3_inverse(m);
     let (mut q, mut v) = ([1e-3, -1e-3, 1e-3], [0.1, 0.1, -0.1]);
     let mut past = [(q, v); 4];
     let (n0, v0) = (norm3(q) + dt * norm3(v), norm3(v));
     for n in 0..steps {
         past[n % 4] = (q, v);
         let (qo, vo) = past[(n + 4 - delay) % 4];
-        let a = mat3_apply(&mi, core::array::from_fn(|i| -(kp[i] * qo[i] + kd[i] * vo[i])));
+        let a = spd_solve(m, core::array::from_fn(|i| -(kp[i] * qo[i] + kd[i] * vo[i])));
         for i in 0..3 {
             q[i] += v[i] * dt + a[i] * (0.5 * dt * dt);
             v[i] += a[i] * dt;
