@@ -496,6 +496,52 @@ fn computed_torque_carries_the_weight_on_four_feet() {
 }
 
 #[test]
+fn pd_holds_on_the_static_torques_of_the_feet_down() {
+    // four feet: PD's Hold torques at zero error are the static torques,
+    // which carry the weight through the four feet
+    let mut p = Rig::new(Law::PdFeedForward);
+    p.heartbeat();
+    p.send(&HostMsg::Hold);
+    let out = p.step();
+    assert_eq!(out.mode, ControlMode::Hold);
+    assert_eq!(out.forces.count, 4);
+    let mg = 1.5 * 9.81;
+    let fz: f32 = out.forces.iter().map(|(_, f)| f.z).sum();
+    assert!((fz - mg).abs() < 0.01 * mg, "Σ f_z = {fz}, m g = {mg}");
+    assert_eq!(out.tau, out.reference.tau_ff, "zero error: the feed-forward alone");
+    // computed torque holding the same posture makes nearly the same torques
+    let mut c = Rig::new(Law::ComputedTorque);
+    c.heartbeat();
+    c.send(&HostMsg::Hold);
+    let ct = c.step();
+    for leg in 0..4 {
+        let (a, b) = (out.tau[3 * leg + 2], ct.tau[3 * leg + 2]);
+        assert!(a.abs() > 0.01 && (a - b).abs() < 0.05 * b.abs(), "knee {leg}: PD {a}, CT {b}");
+    }
+    // a hind knee bent further lifts its foot (HL, bit 2): Hold stands on
+    // the other three, and they carry the weight
+    let mut q = standing_q();
+    q[6 + quadruped::KNEES[2]] += 0.4;
+    let mut p = Rig::new(Law::PdFeedForward);
+    p.heartbeat();
+    p.send(&HostMsg::Hold);
+    let out = p.step_with(Measurement::at_rest(0, q));
+    assert_eq!(out.reference.contacts, 0b1011);
+    assert_eq!(out.forces.count, 3);
+    let fz: f32 = out.forces.iter().map(|(_, f)| f.z).sum();
+    assert!((fz - mg).abs() < 0.01 * mg, "three feet: Σ f_z = {fz}");
+    // without the static torques (the former Hold) the same step commands none
+    let mut p = Rig::with_config(|c| {
+        c.law = Law::PdFeedForward;
+        c.hold_gravity = false;
+    });
+    p.heartbeat();
+    p.send(&HostMsg::Hold);
+    let out = p.step();
+    assert!(out.tau.iter().all(|t| *t == 0.0), "{:?}", out.tau);
+}
+
+#[test]
 fn hermite_interpolation_matches_the_table() {
     let mut r = Rig::with_config(|c| c.law = Law::PdFeedForward);
     let t = table(0.2, 20, true, 0.05);

@@ -219,7 +219,13 @@ fn emulate_nan_table_is_refused_and_the_old_one_keeps_walking() {
 }
 
 /// Computed torque against PD on the same table and seed, 20 cycles each:
-/// the standing table, on which both stand.
+/// the standing table, on which both stand. Computed torque has the smaller
+/// RMS error (measured: 0.0004 rad against PD's 0.0006). Its largest error
+/// is no longer the smaller one: since PD's Hold adds the posture's static
+/// torques (`control::hold`), PD enters Track without a sag and its largest
+/// error is 0.0110 rad against computed torque's 0.0158 (with the sagging
+/// Hold PD's was the larger, and this test asserted that). Both stay within
+/// 0.02 rad.
 #[test]
 fn emulate_computed_torque_tracks_better_than_pd() {
     let table = stand();
@@ -232,7 +238,7 @@ fn emulate_computed_torque_tracks_better_than_pd() {
     }
     let max = |r: &EmulateReport| r.tracking_max_rad.iter().fold(0.0f64, |a, b| a.max(*b));
     assert!(ct.tracking_rms_all_rad < pd.tracking_rms_all_rad, "rms: ct {} pd {}", ct.tracking_rms_all_rad, pd.tracking_rms_all_rad);
-    assert!(max(&ct) < max(&pd), "max: ct {} pd {}", max(&ct), max(&pd));
+    assert!(max(&ct) < 0.02 && max(&pd) < 0.02, "max: ct {} pd {}", max(&ct), max(&pd));
 }
 
 #[test]

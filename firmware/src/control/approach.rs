@@ -98,6 +98,12 @@ impl Approach {
         (self.duration_s() - self.elapsed_s).max(0.0)
     }
 
+    /// Whether the joints are moving to the table's first posture (the gait
+    /// clock waits).
+    pub fn moving(&self) -> bool {
+        self.elapsed_s < self.move_s && self.move_s > 0.0
+    }
+
     /// Whether the gait runs at full speed.
     pub fn done(&self) -> bool {
         self.elapsed_s >= self.duration_s()
@@ -125,9 +131,10 @@ impl Approach {
     /// the approach's: while moving, the quintic at rest between the
     /// postures with the held contacts and no feed-forward torque; while
     /// spinning up, the table's velocities and accelerations at the clock's
-    /// pace.
+    /// pace. (Under PD the controller then adds the static torques of the
+    /// moving posture, [`super::hold`], as it does in Hold.)
     pub fn reference(&self, r: &mut Reference) {
-        if self.elapsed_s < self.move_s && self.move_s > 0.0 {
+        if self.moving() {
             let tt = self.move_s;
             let x = (self.elapsed_s / tt).clamp(0.0, 1.0);
             let h = x * x * x * (10.0 + x * (-15.0 + 6.0 * x));

@@ -101,6 +101,14 @@ pub struct ControlConfig {
     pub reach_max: f32,
     /// Damping mode: `τ = −d q̇`, N·m·s/rad.
     pub damping: f32,
+    /// Under PD, Hold and the approach's move add the static torques of the
+    /// measured posture on the feet down ([`super::hold::static_torques`])
+    /// as feed-forward, so that the joint PD only corrects (without them a
+    /// robot held on three feet sags onto two).
+    pub hold_gravity: bool,
+    /// Entering Hold without measured contacts, the feet within this height
+    /// of the lowest foot are the ones down ([`super::hold::feet_down`]), m.
+    pub hold_feet_tolerance: f32,
     /// Actuator characteristic lines (eq. 9), per actuated joint.
     pub actuators: [ActuatorLine<f32>; MAX_JOINTS],
     /// Fall detector: largest base tilt (angle between torso z and world z), rad.
@@ -212,6 +220,8 @@ impl ControlConfig {
             reach_speed: 0.05,
             reach_max: 0.015,
             damping: DEFAULT_DAMPING,
+            hold_gravity: true,
+            hold_feet_tolerance: 0.005,
             actuators,
             tilt_max: 0.7,
             s_h_min: -0.05,

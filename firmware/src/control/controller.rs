@@ -5,6 +5,7 @@ use super::computed_torque::{computed_torque, contact_points};
 use super::config::{joint_limits, ControlConfig, Law};
 use super::contact_forces::{ContactForces, FootPoint};
 use super::foot_placement::FootPlacement;
+use super::hold;
 use super::touchdown::TouchdownWait;
 use super::interpolate::Interpolator;
 use super::limits::clamp_torques;
@@ -293,7 +294,14 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                         }
                     }
                 }
-                self.hold_contacts = m.contacts.unwrap_or(self.all_feet());
+                self.hold_contacts = match m.contacts {
+                    Some(c) => c,
+                    None => {
+                        let feet = self.foot_frames.get(..self.nfeet).unwrap_or(&[]);
+                        let q = m.q.get(..self.model.nv()).unwrap_or(&[]);
+                        hold::feet_down(&self.model, &mut self.data, q, feet, self.config.hold_feet_tolerance).unwrap_or(self.all_feet())
+                    }
+                };
                 self.fall.reset();
                 self.placement.reset();
                 self.touchdown.reset();
@@ -526,6 +534,17 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
         if let Some(c) = m.contacts {
             r.contacts = c;
         }
+        // PD holding a posture (Hold, the approach's move): the posture's
+        // static torques on the feet down are the feed-forward
+        let at_rest = self.mode == ControlMode::Hold || self.approach.as_ref().is_some_and(Approach::moving);
+        let mut rest_forces = None;
+        if self.config.law == Law::PdFeedForward && self.config.hold_gravity && at_rest {
+            let feet = self.foot_frames.get(..self.nfeet).unwrap_or(&[]);
+            let q = m.q.get(..self.model.nv()).unwrap_or(&[]);
+            let f = hold::static_torques(&self.model, &mut self.data, q, feet, r.contacts, self.config.force_regularization, &mut r.tau_ff)
+                .map_err(|_| TransitionCause::Internal)?;
+            rest_forces = Some(f);
+        }
         let mut tau = [0.0f32; MAX_JOINTS];
         let forces = match self.config.law {
             Law::PdFeedForward => {
@@ -535,7 +554,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                     forward_kinematics(&self.model, &mut self.data, m.q.get(..nv).unwrap_or(&[]), Some(m.v.get(..nv).unwrap_or(&[])), None)
                         .map_err(|_| TransitionCause::Internal)?;
                 }
-                None
+                rest_forces
             }
             Law::ComputedTorque => Some(
                 computed_torque(&self.model, &mut self.data, &self.config, &r, &m.q, &m.v, self.foot_frames.get(..self.nfeet).unwrap_or(&[]), &mut tau)

@@ -58,6 +58,7 @@ pub mod contact_forces;
 pub mod controller;
 pub mod description;
 pub mod foot_placement;
+pub mod hold;
 pub mod interpolate;
 pub mod limits;
 pub mod measurement;

@@ -27,7 +27,9 @@
 //! table. A refused command is counted (`ControlStats::refused_commands`).
 //!
 //! Torques per mode: Idle and Fault none; Damp `−d q̇`; Hold the active law on
-//! the posture captured on entry; Track the active law on the gait table.
+//! the posture captured on entry, on the feet that were down then (PD with
+//! the posture's static torques as feed-forward, [`super::hold`]); Track the
+//! active law on the gait table.
 
 use strider_shared::msg::{Fault, Mode, TransitionCause};
 
