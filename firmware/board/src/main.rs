@@ -43,14 +43,27 @@ fn halt(console: &mut impl core::fmt::Write, what: &str) -> ! {
     }
 }
 
+/// The core this runs on, from the CPUID register's part number (bits
+/// 15:4): the same binary boots on `mps2-an500` (Cortex-M7) and, built with
+/// `target-cpu=cortex-m4`, on `mps2-an386` (Cortex-M4F).
+fn core_name(cpuid: u32) -> &'static str {
+    match (cpuid >> 4) & 0xFFF {
+        0xC24 => "Cortex-M4",
+        0xC27 => "Cortex-M7",
+        0xC23 => "Cortex-M3",
+        0xC20 => "Cortex-M0",
+        _ => "an unknown Arm core",
+    }
+}
+
 #[entry]
 fn main() -> ! {
     // SAFETY: the two UARTs of the MPS2 board, used only here
     let uart = unsafe { mps2::CmsdkUart::new(mps2::UART0, BAUD) };
     let mut console = unsafe { mps2::CmsdkUart::new(mps2::UART1, BAUD) };
     let bus = unsafe { mps2::CmsdkUart::new(mps2::UART2, BAUD) };
-    let _ = writeln!(console, "strider-board {}: boot (mps2-an500, Cortex-M7)", env!("CARGO_PKG_VERSION"));
     let Some(cp) = cortex_m::Peripherals::take() else { halt(&mut console, "no core peripherals") };
+    let _ = writeln!(console, "strider-board {}: boot ({})", env!("CARGO_PKG_VERSION"), core_name(cp.CPUID.base.read()));
     let Ok(cfg) = quadruped_link_config(WATCHDOG_US, [0, 1, 0]) else { halt(&mut console, "link config") };
     let Some(link) = cortex_m::singleton!(: Link = Link::new(cfg)) else { halt(&mut console, "link") };
     let Some(serial) = cortex_m::singleton!(: SerialEnd = SerialEnd::new()) else { halt(&mut console, "serial") };
