@@ -132,3 +132,34 @@ fn pd_with_delay_tolerant_knees_walks_every_optimized_trot_with_one_period_of_de
         run_with(&format!("{name}, PD, 1 ms delay, soft knees"), sol, toml, delayed(o));
     }
 }
+
+/// Tuning aid (ignored): the three optimized trots, 10 cycles each, with
+/// `SCR_DELAY` periods of measurement delay (default 1), `SCR_LAW=pd` (else
+/// computed torque), `SCR_MC` set for measured contacts, `SCR_KNEE=KP,KD`
+/// for the knee gains, and the firmware settings of `STRIDER_CT`. Prints one
+/// line per trot; asserts nothing. E.g. `STRIDER_CT="ofactor=30"
+/// SCR_KNEE=2,0.006 cargo test -p strider-tests --test emulate_optimized
+/// tune_optimized_trots -- --ignored --nocapture` (BENCHMARKS.md,
+/// "Emulator", thirteenth session).
+#[test]
+#[ignore = "tuning aid, run by hand"]
+fn tune_optimized_trots() {
+    let d: usize = std::env::var("SCR_DELAY").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let law = if std::env::var("SCR_LAW").as_deref() == Ok("pd") { Law::PdFeedForward } else { Law::ComputedTorque };
+    let mc = std::env::var("SCR_MC").is_ok();
+    for (name, s, p) in [
+        ("demo", TROT_SOLUTION, TROT_TOML),
+        ("weighted", WEIGHTED_SOLUTION, WEIGHTED_TOML),
+        ("44", include_str!("../../examples/quadruped-trot-solution.json"), include_str!("../../examples/quadruped-trot.toml")),
+    ] {
+        let t = table(s, p);
+        let knee_gains = std::env::var("SCR_KNEE").ok().map(|s| {
+            let (a, b) = s.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        });
+        let mut opts = EmulateOptions { cycles: 10, law, delay_steps: d, measured_contacts: mc, knee_gains, ..EmulateOptions::default() };
+        opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_CT", c));
+        let r = emulate(Some(&t), &opts).unwrap();
+        eprintln!("{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m", r.fell, r.fall_reason, r.cycles_completed, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m);
+    }
+}
