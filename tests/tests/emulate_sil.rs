@@ -305,3 +305,33 @@ fn emulate_runs_are_reproducible() {
     assert!(a.start_s.is_some() && a.cycles_completed >= 3, "{a:?}");
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
 }
+
+/// The amble optimized on 12 intervals (`examples/quadruped-amble-12-intervals.json`,
+/// eleventh session): it never has four feet down, so the emulator stands
+/// the robot on three feet of its first posture (`stance::stand_on_three`:
+/// FL 46.2 mm up, the centre of mass 13.7 mm inside the triangle), and
+/// Hold must keep it there. Hold finds the three feet from the posture and,
+/// under PD, adds the static torques that carry the robot on them
+/// (`control::hold`). Without them (`hold_gravity = false`, the Hold before
+/// the thirteenth session) the joint PD sags, the HR foot unloads, the
+/// robot rolls onto two feet, and the fall detector damps in Hold
+/// (measured: `JointLimit` at 0.136 s). With them it stands through the
+/// 0.5 s of Hold and tracks the amble for 0.93 s after `Start`; then it
+/// still falls (`JointLimit`; BENCHMARKS.md, "Emulator").
+#[test]
+fn pd_hold_stands_the_amble_on_three_feet() {
+    let t = GaitTable::load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/quadruped-amble-12-intervals.json")).expect("the amble table");
+    let opts = EmulateOptions { law: Law::PdFeedForward, cycles: 1, stand_s: 0.5, ..EmulateOptions::default() };
+    let r = run(Some(&t), &opts).unwrap();
+    show("amble", &r);
+    assert!(r.stance.contains("three feet") && r.stance.contains("FL_FOOT"), "{}", r.stance);
+    let start = r.start_s.expect("started");
+    let damp = first_damp_after(&r, 0.0).map_or(f64::INFINITY, |d| d.t_s);
+    assert!(damp > start + 0.5, "{:?}", r.transitions);
+    // the former Hold, without the static torques
+    let old = EmulateOptions { configure: Some(|c| c.hold_gravity = false), ..opts };
+    let r = run(Some(&t), &old).unwrap();
+    show("amble, no static torques", &r);
+    let damp = first_damp_after(&r, 0.0).map_or(f64::INFINITY, |d| d.t_s);
+    assert!(damp < r.start_s.unwrap_or(f64::INFINITY) + 0.1, "{:?}", r.transitions);
+}
