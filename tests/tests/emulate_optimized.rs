@@ -147,16 +147,16 @@ fn tune_optimized_trots() {
     let d: usize = std::env::var("SCR_DELAY").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     let law = if std::env::var("SCR_LAW").as_deref() == Ok("pd") { Law::PdFeedForward } else { Law::ComputedTorque };
     let mc = std::env::var("SCR_MC").is_ok();
+    let knee_gains = std::env::var("SCR_KNEE").ok().map(|s| {
+        let (a, b) = s.split_once(',').expect("SCR_KNEE=KP,KD");
+        (a.parse().expect("KP"), b.parse().expect("KD"))
+    });
     for (name, s, p) in [
         ("demo", TROT_SOLUTION, TROT_TOML),
         ("weighted", WEIGHTED_SOLUTION, WEIGHTED_TOML),
         ("44", include_str!("../../examples/quadruped-trot-solution.json"), include_str!("../../examples/quadruped-trot.toml")),
     ] {
         let t = table(s, p);
-        let knee_gains = std::env::var("SCR_KNEE").ok().map(|s| {
-            let (a, b) = s.split_once(',').unwrap();
-            (a.parse().unwrap(), b.parse().unwrap())
-        });
         let mut opts = EmulateOptions { cycles: 10, law, delay_steps: d, measured_contacts: mc, knee_gains, ..EmulateOptions::default() };
         opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_CT", c));
         let r = emulate(Some(&t), &opts).unwrap();
