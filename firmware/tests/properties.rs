@@ -8,7 +8,7 @@ use common::*;
 use proptest::prelude::*;
 use strider_firmware::dynamics::{
     aba, compute_joint_jacobians, constrained_dynamics, crba, forward_kinematics, frame_drift, frame_jacobian,
-    frame_velocity, impulse_dynamics, minv, nonlinear_effects, rnea, Contact, ContactData, ContactKind,
+    frame_velocity, impulse_dynamics, kinetic_energy, minv, nonlinear_effects, rnea, Contact, ContactData, ContactKind,
     ReferenceFrame,
 };
 use strider_firmware::model::{Data, Model};
@@ -94,6 +94,51 @@ proptest! {
             let want: Vec<f64> = (0..n).map(|c| if c == r { 1.0 } else { 0.0 }).collect();
             close(&row, &want, 1e-8)?;
         }
+    }
+
+    /// The drives' armature is the diagonal of `M` and nothing else: with
+    /// it removed, CRBA loses exactly that diagonal, RNEA exactly
+    /// `armature · q̈`, and the nonlinear effects nothing.
+    #[test]
+    fn armature_is_the_diagonal_of_the_mass_matrix((specs, x) in inputs()) {
+        let m = build(&specs);
+        prop_assume!(m.has_armature());
+        let mut bare = m.clone();
+        for b in 0..bare.nbodies() {
+            bare.set_armature(b, &[0.0; 6]).unwrap();
+        }
+        prop_assert!(!bare.has_armature());
+        let arm: Vec<f64> = m.armature().to_vec();
+        prop_assert_eq!(arm.len(), m.nv());
+        let mut d: Box<Data<f64, NB, NV>> = Box::default();
+        let mut e: Box<Data<f64, NB, NV>> = Box::default();
+        let q = config(&m, &x);
+        let n = m.nv();
+        let (v, a) = (vecn(n, &x, 2), vecn(n, &x, 9));
+        crba(&m, &mut d, &q).unwrap();
+        crba(&bare, &mut e, &q).unwrap();
+        for r in 0..n {
+            for c in 0..n {
+                let want = if r == c { arm[r] } else { 0.0 };
+                prop_assert!((d.m[r][c] - e.m[r][c] - want).abs() < 1e-12, "M[{r}][{c}]");
+            }
+        }
+        rnea(&m, &mut d, &q, Some(&v), Some(&a)).unwrap();
+        rnea(&bare, &mut e, &q, Some(&v), Some(&a)).unwrap();
+        let diff: Vec<f64> = (0..n).map(|r| d.tau[r] - e.tau[r]).collect();
+        let want: Vec<f64> = (0..n).map(|r| arm[r] * a[r]).collect();
+        close(&diff, &want, 1e-10)?;
+        nonlinear_effects(&m, &mut d, &q, &v).unwrap();
+        nonlinear_effects(&bare, &mut e, &q, &v).unwrap();
+        close(&d.nle[..n], &e.nle[..n], 1e-12)?;
+        // and the kinetic energy gains ½ Σ armature·v²
+        forward_kinematics(&m, &mut d, &q, Some(&v), None).unwrap();
+        let rotor = 0.5 * (0..n).map(|r| arm[r] * v[r] * v[r]).sum::<f64>();
+        let (t, t0) = (kinetic_energy(&m, &d, &v), kinetic_energy(&bare, &d, &v));
+        prop_assert!((t - t0 - rotor).abs() <= 1e-12 * (1.0 + t), "{t} - {t0} vs {rotor}");
+        crba(&m, &mut d, &q).unwrap();
+        let vmv = 0.5 * (0..n).map(|r| (0..n).map(|c| v[r] * d.m[r][c] * v[c]).sum::<f64>()).sum::<f64>();
+        prop_assert!((t - vmv).abs() <= 1e-9 * (1.0 + t), "{t} vs ½vᵀMv {vmv}");
     }
 
     #[test]
@@ -260,6 +305,14 @@ fn bad_models_are_errors() {
     t.add_body("a", Some(0), Joint::RevoluteX, Se3::identity(), good).unwrap();
     t.add_body("b", Some(0), Joint::RevoluteX, Se3::identity(), good).unwrap();
     assert_eq!(t.add_body("c", Some(1), Joint::RevoluteX, Se3::identity(), good), Err(ModelError::NotDepthFirst));
+    // armature: finite, not negative, and only on a driven joint
+    assert_eq!(t.set_armature(1, &[-1e-4]), Err(ModelError::BadArmature));
+    assert_eq!(t.set_armature(1, &[f64::NAN]), Err(ModelError::BadArmature));
+    assert_eq!(t.set_armature(9, &[1e-4]), Err(ModelError::NoSuchBody));
+    assert_eq!(small.set_armature(0, &[1e-4; 6]), Err(ModelError::BadArmature));
+    assert!(!t.has_armature());
+    t.set_armature(1, &[1e-4]).unwrap();
+    assert!(t.has_armature() && t.armature() == [0.0, 1e-4, 0.0]);
     // wrong input sizes
     let mut d: Data<f64, 4, 6> = Data::new();
     assert_eq!(aba(&t, &mut d, &[0.0; 2], &[0.0; 3], &[0.0; 3]), Err(ModelError::WrongConfigurationSize));

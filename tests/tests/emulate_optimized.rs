@@ -13,7 +13,12 @@
 //! the demo trot's, with seeds that walk. With one period of measurement
 //! delay PD walks them with softer knees (`DELAY_TOLERANT_KNEE`; RMS
 //! 0.018–0.019 rad, 73–76 % of the planned distance); computed torque
-//! does not.
+//! does not. On a robot whose drives have rotor inertia (armature 1e-4
+//! kg·m² per joint, in the plant and in the controller's model) computed
+//! torque walks the demo trot with one period of delay too, and the trot
+//! optimized for that armature (`examples/quadruped-trot-armature-demo.toml`)
+//! walks at the default gains with one period under PD and two under
+//! computed torque.
 
 use strider_firmware::control::config::DELAY_TOLERANT_KNEE;
 use strider_firmware::control::Law;
@@ -133,11 +138,63 @@ fn pd_with_delay_tolerant_knees_walks_every_optimized_trot_with_one_period_of_de
     }
 }
 
+/// The trot of `examples/quadruped-trot-armature-demo.toml`: the demo's
+/// problem on a robot whose drives have rotor inertia (armature
+/// [`ARMATURE`] kg·m² on every joint), with its IPOPT solution.
+const ARMATURE_TOML: &str = include_str!("../../examples/quadruped-trot-armature-demo.toml");
+const ARMATURE_SOLUTION: &str = include_str!("../../examples/quadruped-trot-armature-demo-solution.json");
+/// The armature of that problem, kg·m²: `J_rotor·N²` of a 0.1 g·cm² rotor
+/// behind a 100:1 gear (an estimate).
+const ARMATURE: f64 = 1e-4;
+
+fn peak_speed_ratio(r: &EmulateReport) -> f64 {
+    r.peak_speed_ratio.iter().copied().fold(0.0, f64::max)
+}
+
+/// With the drives' inertia in the robot and in the controller's model, and
+/// a gait optimized for it, both laws walk with measurement delay at the
+/// default gains: PD with one period (without the armature it needs
+/// `DELAY_TOLERANT_KNEE`), computed torque with two (without it, it falls
+/// with one). The swing leg's fastest mode is the knee's, and the rotor is
+/// ten times the shank's 1e-5 kg·m². The fastest joint reaches 2.6 times
+/// its speed limit under PD and 7.5 times under computed torque with two
+/// periods of delay, where the armature-free robot whips its knees to 24
+/// times it without any delay (BENCHMARKS.md, "Emulator", fourteenth
+/// session).
+#[test]
+fn a_trot_optimized_with_rotor_inertia_walks_with_delay_at_the_default_gains() {
+    for (label, law, delay_steps, peak_max) in [("PD, 1 ms delay", Law::PdFeedForward, 1, 4.0), ("CT, 2 ms delay", Law::ComputedTorque, 2, 10.0)] {
+        let opts = EmulateOptions { law, delay_steps, armature: ARMATURE, ..EmulateOptions::default() };
+        let r = run_with(&format!("armature trot, {label}"), ARMATURE_SOLUTION, ARMATURE_TOML, opts);
+        let peak = peak_speed_ratio(&r);
+        eprintln!("armature trot, {label}: fastest joint {peak:.2} × its limit");
+        assert!(peak < peak_max, "{label}: fastest joint {peak} × its speed limit");
+    }
+}
+
+/// The demo trot, optimized without rotor inertia, on a robot with it:
+/// computed torque, which models the armature, still walks it, now also with
+/// one period of measurement delay (it falls without the armature:
+/// `tune_optimized_trots`), and the fastest joint drops from about 24 to
+/// about 2.4 times its speed limit.
+#[test]
+fn rotor_inertia_lets_computed_torque_walk_the_demo_trot_with_a_period_of_delay() {
+    let ct = |delay_steps: usize, armature: f64| EmulateOptions { law: Law::ComputedTorque, delay_steps, armature, ..EmulateOptions::default() };
+    let bare = run_with("demo trot, CT, rigid drives", TROT_SOLUTION, TROT_TOML, ct(0, 0.0));
+    let geared = run_with("demo trot, CT, armature", TROT_SOLUTION, TROT_TOML, ct(0, ARMATURE));
+    let delayed = run_with("demo trot, CT, armature, 1 ms delay", TROT_SOLUTION, TROT_TOML, ct(1, ARMATURE));
+    let (pb, pg, pd) = (peak_speed_ratio(&bare), peak_speed_ratio(&geared), peak_speed_ratio(&delayed));
+    eprintln!("fastest joint over its limit: rigid {pb:.1}, armature {pg:.1}, armature and delay {pd:.1}");
+    assert!(pg < 0.25 * pb, "armature {pg} vs rigid {pb}");
+    assert!(pd < 8.0, "with delay {pd}");
+}
+
 /// Tuning aid (ignored): the three optimized trots, 10 cycles each, with
 /// `SCR_DELAY` periods of measurement delay (default 1), `SCR_LAW=pd` (else
 /// computed torque), `SCR_MC` set for measured contacts, `SCR_KNEE=KP,KD`
 /// for the knee gains, and the firmware settings of `STRIDER_CT`. Prints one
-/// line per trot; asserts nothing. E.g. `STRIDER_CT="ofactor=30"
+/// line per trot; asserts nothing. `SCR_ARM=1e-4`: the drives' armature
+/// (kg·m²); `SCR_NOISE=SEED`: sensor noise (1 mrad, 10 mrad/s) of that seed. E.g. `STRIDER_CT="ofactor=30"
 /// SCR_KNEE=2,0.006 cargo test -p strider-tests --test emulate_optimized
 /// tune_optimized_trots -- --ignored --nocapture` (BENCHMARKS.md,
 /// "Emulator", thirteenth session).
@@ -147,6 +204,8 @@ fn tune_optimized_trots() {
     let d: usize = std::env::var("SCR_DELAY").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     let law = if std::env::var("SCR_LAW").as_deref() == Ok("pd") { Law::PdFeedForward } else { Law::ComputedTorque };
     let mc = std::env::var("SCR_MC").is_ok();
+    let armature: f64 = std::env::var("SCR_ARM").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let noise_seed: Option<u64> = std::env::var("SCR_NOISE").ok().and_then(|s| s.parse().ok());
     let knee_gains = std::env::var("SCR_KNEE").ok().map(|s| {
         let (a, b) = s.split_once(',').expect("SCR_KNEE=KP,KD");
         (a.parse().expect("KP"), b.parse().expect("KD"))
@@ -157,9 +216,16 @@ fn tune_optimized_trots() {
         ("44", include_str!("../../examples/quadruped-trot-solution.json"), include_str!("../../examples/quadruped-trot.toml")),
     ] {
         let t = table(s, p);
-        let mut opts = EmulateOptions { cycles: 10, law, delay_steps: d, measured_contacts: mc, knee_gains, ..EmulateOptions::default() };
+        let mut opts = EmulateOptions { cycles: 10, law, delay_steps: d, measured_contacts: mc, knee_gains, armature, ..EmulateOptions::default() };
+        if let Some(seed) = noise_seed {
+            (opts.noise_q, opts.noise_v, opts.seed) = (1e-3, 1e-2, seed);
+        }
         opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_CT", c));
         let r = emulate(Some(&t), &opts).unwrap();
-        eprintln!("{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m", r.fell, r.fall_reason, r.cycles_completed, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m);
+        let peak = r.peak_speed_ratio.iter().copied().fold(0.0f64, f64::max);
+        eprintln!(
+            "{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m, fastest joint {peak:.1} × its limit",
+            r.fell, r.fall_reason, r.cycles_completed, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m
+        );
     }
 }

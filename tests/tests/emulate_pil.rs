@@ -136,6 +136,7 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         pil: true,
         board: Some(PathBuf::from("/nonexistent/strider-board")),
         plant: PlantKind::default(),
+        armature: 0.0,
         json: true,
     };
     let soft = EmulateArgs { knee_gains: Some(strider_firmware::control::config::DELAY_TOLERANT_KNEE), ..args(LawArg::Ct, pil::BOARD_KD, false) };
@@ -144,6 +145,8 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         (args(LawArg::Ct, 0.05, false), "--kd"),
         (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains"),
         (soft, "--knee-gains"),
+        (EmulateArgs { armature: 1e-4, ..args(LawArg::Ct, pil::BOARD_KD, false) }, "--armature"),
+        (EmulateArgs { armature: -1.0, ..args(LawArg::Ct, pil::BOARD_KD, false) }, "--armature"),
     ] {
         let err = cli(a).unwrap_err();
         assert!(format!("{err:#}").contains(named), "{named}: {err:#}");
@@ -178,6 +181,7 @@ fn pil_cli_runs_one_cycle() {
         pil: true,
         board: Some(elf),
         plant: PlantKind::default(),
+        armature: 0.0,
         json: false,
     };
     let code = cli(a);

@@ -39,6 +39,15 @@ fn unknown_field_is_named() {
     let p = GaitProblem::from_toml(&text, "bad.toml").unwrap();
     let e = Setup::new(&p).unwrap_err().to_string();
     assert!(e.contains("periodicity.mirror_joints") && e.contains("left_hop"), "{e}");
+    let text = EXAMPLES[0].replace("ankle_torque = false", "ankle_torque = false\narmature = -1e-4");
+    let e = GaitProblem::from_toml(&text, "bad.toml").unwrap_err().to_string();
+    assert!(e.contains("robot.armature"), "{e}");
+    // a good armature reaches every actuated joint of the model, not the base
+    let text = EXAMPLES[0].replace("ankle_torque = false", "ankle_torque = false\narmature = 2e-4");
+    let s = Setup::new(&GaitProblem::from_toml(&text, "arm.toml").unwrap()).unwrap();
+    let root_nv = s.model.bodies[0].nv();
+    assert!(s.model.armature()[root_nv..].iter().all(|a| *a == 2e-4));
+    assert!(s.model.armature()[..root_nv].iter().all(|a| *a == 0.0));
     let text = EXAMPLES[0].replace("backend = \"ripopt\"", "backend = \"snopt\"");
     let e = GaitProblem::from_toml(&text, "bad.toml").unwrap_err().to_string();
     assert!(e.contains("solver.backend"), "{e}");

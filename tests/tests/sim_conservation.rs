@@ -77,3 +77,19 @@ fn builtin_quadruped_tumbling_conserves_energy_and_momentum() {
     assert!(dl < 1e-8, "angular momentum {dl:e}");
     assert!(dq < 1e-12, "quaternion norm {dq:e}");
 }
+
+/// With the drives' armature (`J_rotor·N²` on every joint) the energy, now
+/// with the rotors' `½ armature·q̇²`, is still conserved, and so are the
+/// momenta: the armature term depends on the joint rates only, not on the
+/// base's motion, so the momentum conjugate to the base is the links' alone
+/// (the armature model has no rotor momentum, as Pinocchio's has none).
+#[test]
+fn builtin_quadruped_with_armature_conserves_energy_and_momentum() {
+    let mut m = quadruped::quadruped_quaternion().unwrap();
+    m.set_drive_armature(1e-4).unwrap();
+    let (de, dp, dl, dq) = tumble(m, &quadruped::FEET, 11);
+    assert!(de < 1e-8, "energy drift {de:e}");
+    assert!(dp < 1e-8, "linear momentum {dp:e}");
+    assert!(dl < 1e-8, "angular momentum {dl:e}");
+    assert!(dq < 1e-12, "quaternion norm {dq:e}");
+}

@@ -8,7 +8,8 @@ use crate::model::{Data, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
 use crate::spatial::Force;
 
-/// Forward dynamics: the `ddq` that solves `M(q) ddq + C(q, v) v + g(q) = τ`.
+/// Forward dynamics: the `ddq` that solves `M(q) ddq + C(q, v) v + g(q) = τ`
+/// (the joints' armature in `M`: `D = Sᵀ Iᴬ S + armature`).
 ///
 /// `q`: configuration (length `nq`); `v`, `tau`: velocity and joint forces
 /// (length `nv`). Result in `data.ddq[..nv]` (the time derivative of `v`);
@@ -63,6 +64,7 @@ pub fn aba_with_external_forces<T: Real, const NB: usize, const NV: usize>(
         data.pa[i] = pa;
     }
     // pass 2: articulated inertias, leaves to root
+    let armature = model.armature();
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv) = (b.idx_v, b.nv());
         let ia = data.y[i];
@@ -72,7 +74,7 @@ pub fn aba_with_external_forces<T: Real, const NB: usize, const NV: usize>(
         match b.joint.axis_index() {
             Some(ax) => {
                 let u = ia.col(ax);
-                let d = u.get(ax);
+                let d = u.get(ax) + armature[iv];
                 if !(d > T::zero()) {
                     return Err(ModelError::Singular);
                 }
@@ -95,6 +97,7 @@ pub fn aba_with_external_forces<T: Real, const NB: usize, const NV: usize>(
                     for k in 0..nv {
                         d[r][k] = js.s[r].dot(&data.u_cols[i][k]);
                     }
+                    d[r][r] += armature[iv + r];
                     data.u_tau[i][r] = tau[iv + r] - js.s[r].dot(&pa);
                 }
                 let mut dinv = [[T::zero(); 6]; 6];

@@ -5,8 +5,8 @@ use super::all_terms::world_placements;
 use crate::model::{Data, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
 
-/// The joint-space inertia matrix `M(q)` (nv × nv, symmetric, full) into
-/// `data.m`. Also fills `data.li_m_i`, `data.o_m_i`, `data.joint` and the
+/// The joint-space inertia matrix `M(q)` (nv × nv, symmetric, full; the
+/// joints' armature on its diagonal) into `data.m`. Also fills `data.li_m_i`, `data.o_m_i`, `data.joint` and the
 /// world-frame subspace columns `data.o_s`.
 ///
 /// The composite inertias are carried in the world frame (as Pinocchio does):
@@ -68,6 +68,13 @@ pub(crate) fn mass_matrix_from_composites<T: Real, const NB: usize, const NV: us
         }
         if b.parent != NO_PARENT {
             data.ycrb[b.parent] = data.ycrb[b.parent].add(&data.ycrb[i]);
+        }
+    }
+    // the drives' armature, on the diagonal
+    let armature = model.armature();
+    for b in model.bodies.iter().filter(|b| root_rows || b.parent != NO_PARENT) {
+        for r in b.idx_v..b.idx_v + b.nv() {
+            data.m[r][r] += armature[r];
         }
     }
 }

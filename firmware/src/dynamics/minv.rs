@@ -39,6 +39,7 @@ pub fn minv<T: Real, const NB: usize, const NV: usize>(
         *f = Force::zeros();
     }
     // backward pass
+    let armature = model.armature();
     for (i, b) in model.bodies.iter().enumerate().rev() {
         let (iv, nv, nvs) = (b.idx_v, b.nv(), b.nv_subtree);
         let ia = data.y[i];
@@ -54,6 +55,8 @@ pub fn minv<T: Real, const NB: usize, const NV: usize>(
             for k in 0..nv {
                 d[r][k] = js.s[r].dot(&data.u_cols[i][k]);
             }
+            // the armature of the joint's drive: `D = Sᵀ Iᴬ S + armature`
+            d[r][r] += armature[iv + r];
         }
         let mut dinv = [[T::zero(); 6]; 6];
         if nv == 1 {

@@ -7,7 +7,8 @@ use super::kinematics::gravity_motion;
 use crate::model::{Data, Model, ModelError, NO_PARENT};
 use crate::scalar::Real;
 
-/// Inverse dynamics: `τ = M(q) a + C(q, v) v + g(q)`.
+/// Inverse dynamics: `τ = M(q) a + C(q, v) v + g(q)` (the joints' armature
+/// in `M`).
 ///
 /// `q`: configuration (length `nq`); `v`, `a`: velocity and acceleration
 /// (length `nv`, `None` for zero). Result in `data.tau[..nv]` (N·m / N);
@@ -21,6 +22,9 @@ pub fn rnea<T: Real, const NB: usize, const NV: usize>(
     a: Option<&[T]>,
 ) -> Result<(), ModelError> {
     let zeros = [T::zero(); NV];
+    // the armature's `armature · q̈` only where there is a q̈ (not for the
+    // nonlinear effects or gravity)
+    let accelerating = a.is_some();
     let (v, a) = model.check_qva(q, v, a, &zeros)?;
     let a0 = gravity_motion(model);
     for (i, b) in model.bodies.iter().enumerate() {
@@ -48,6 +52,12 @@ pub fn rnea<T: Real, const NB: usize, const NV: usize>(
         if b.parent != NO_PARENT {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[b.parent] += fp;
+        }
+    }
+    // the drives' armature: `τ += armature · q̈`
+    if accelerating {
+        for ((t, arm), acc) in data.tau.iter_mut().zip(model.armature()).zip(a) {
+            *t += *arm * *acc;
         }
     }
     Ok(())

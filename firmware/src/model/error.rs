@@ -37,6 +37,9 @@ pub enum ModelError {
     TooManyContacts,
     /// An input that is NaN or infinite.
     NotFinite,
+    /// A joint armature that is negative, not finite, or on a joint without
+    /// a drive (spherical, planar, free-flyer).
+    BadArmature,
 }
 
 impl core::fmt::Display for ModelError {
@@ -58,6 +61,7 @@ impl core::fmt::Display for ModelError {
             ModelError::Singular => "matrix is singular (not positive definite)",
             ModelError::TooManyContacts => "more contact rows than the contact capacity",
             ModelError::NotFinite => "input is not finite",
+            ModelError::BadArmature => "joint armature is negative, not finite, or on a joint without a drive",
         };
         f.write_str(s)
     }

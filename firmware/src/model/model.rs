@@ -74,6 +74,8 @@ pub struct Model<T, const NB: usize, const NV: usize> {
     pub gravity: Vec3<T>,
     /// The model's name.
     pub name: Name,
+    /// The joints' armature in `v` order ([`Model::armature`]).
+    armature: [T; NV],
     nq: usize,
     nv: usize,
 }
@@ -101,6 +103,7 @@ impl<T: Real, const NB: usize, const NV: usize> Model<T, NB, NV> {
             frames: Vec::new(),
             gravity: Vec3::new(T::zero(), T::zero(), T::from_f64(-9.81)),
             name: name_from(name)?,
+            armature: [T::zero(); NV],
             nq: 0,
             nv: 0,
         })
@@ -274,6 +277,56 @@ impl<T: Real, const NB: usize, const NV: usize> Model<T, NB, NV> {
         Ok(())
     }
 
+    /// Set the armature of body `body`'s joint (a slice of length `nv`,
+    /// kg·m² for a rotation, kg for a translation; extra entries are
+    /// ignored). Every entry must be finite and not negative, and only the
+    /// joints a drive turns take one: revolute, prismatic and universal
+    /// joints (not spherical, planar or free-flyer joints, whose rows the
+    /// floating-base solvers treat as one rigid composite).
+    pub fn set_armature(&mut self, body: usize, armature: &[T]) -> Result<(), ModelError> {
+        let b = self.bodies.get(body).ok_or(ModelError::NoSuchBody)?;
+        let (iv, nv) = (b.idx_v, b.joint.nv());
+        if armature.iter().take(nv).any(|a| !a.is_finite() || *a < T::zero()) {
+            return Err(ModelError::BadArmature);
+        }
+        if nv > 2 && armature.iter().take(nv).any(|a| *a != T::zero()) {
+            return Err(ModelError::BadArmature);
+        }
+        let dst = self.armature.get_mut(iv..iv + nv).ok_or(ModelError::TooManyDofs)?;
+        for (d, s) in dst.iter_mut().zip(armature) {
+            *d = *s;
+        }
+        Ok(())
+    }
+
+    /// Set the same armature `armature` (kg·m² or kg) on every dof of every
+    /// driven joint (revolute, prismatic, universal): one motor and gear per
+    /// actuated coordinate. The base's joint is left alone.
+    pub fn set_drive_armature(&mut self, armature: T) -> Result<(), ModelError> {
+        for b in 0..self.bodies.len() {
+            if self.bodies.get(b).is_some_and(|x| x.nv() <= 2) {
+                self.set_armature(b, &[armature; MAX_JOINT_NV])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The joints' armature (kg·m² or kg) in `v` order, length `nv`, zero by
+    /// default: the inertia of each coordinate's drive as that coordinate
+    /// sees it, a geared motor's rotor `J_rotor·N²`. It adds to the diagonal
+    /// of `M(q)`, as Pinocchio's `Model::armature` does: the rotor turns with
+    /// the joint's relative rate, and its gyroscopic and carrier terms are
+    /// neglected. Set it with [`Model::set_armature`].
+    #[inline(always)]
+    pub fn armature(&self) -> &[T] {
+        self.armature.get(..self.nv).unwrap_or(&[])
+    }
+
+    /// Whether any joint has a nonzero armature.
+    pub fn has_armature(&self) -> bool {
+        self.armature().iter().any(|a| *a != T::zero())
+    }
+
     /// The same model with another scalar type (values through `f64`).
     pub fn cast<U: Real>(&self) -> Model<U, NB, NV> {
         let mut bodies = Vec::new();
@@ -301,7 +354,15 @@ impl<T: Real, const NB: usize, const NV: usize> Model<T, NB, NV> {
         for f in self.frames.iter() {
             let _ = frames.push(Frame { name: f.name.clone(), body: f.body, placement: cast_se3(&f.placement) });
         }
-        Model { bodies, frames, gravity: self.gravity.cast(), name: self.name.clone(), nq: self.nq, nv: self.nv }
+        Model {
+            bodies,
+            frames,
+            gravity: self.gravity.cast(),
+            name: self.name.clone(),
+            armature: self.armature.map(|x| U::from_f64(x.to_f64())),
+            nq: self.nq,
+            nv: self.nv,
+        }
     }
 
     /// Check `q` (length `nq`) and the optional `v`, `a` (length `nv`; `None`

@@ -112,7 +112,7 @@ mod tests {
         let mut d = Data::<f64, NB, NV>::new();
         let (mut q, mut v) = ([0.0; NV], [0.0; NV]);
         p.expand(m, &mut d, stance, &x[..12], &x[12..], &mut q, &mut v).unwrap();
-        kinetic_energy(m, &d) + potential_energy(m, &d)
+        kinetic_energy(m, &d, &v) + potential_energy(m, &d)
     }
 
     /// With no joint torques the held contacts do no work: the reduced ODE

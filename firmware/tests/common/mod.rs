@@ -35,8 +35,9 @@ fn unit(v: [f64; 3]) -> Vec3<f64> {
 }
 
 /// A description of a random body: (parent choice, joint kind, axis, axis2,
-/// rotation vector, translation, mass, com, principal moments, inertia rotation).
-pub type BodySpec = (u8, u8, [f64; 3], [f64; 3], [f64; 3], [f64; 3], f64, [f64; 3], [f64; 3], [f64; 3]);
+/// rotation vector, translation, mass, com, principal moments, inertia rotation,
+/// armature of a driven joint, kg·m² or kg: zero for half the bodies).
+pub type BodySpec = (u8, u8, [f64; 3], [f64; 3], [f64; 3], [f64; 3], f64, [f64; 3], [f64; 3], [f64; 3], f64);
 
 pub fn body_spec() -> impl Strategy<Value = BodySpec> {
     let v3 = || prop::array::uniform3(-1.0f64..1.0);
@@ -51,6 +52,7 @@ pub fn body_spec() -> impl Strategy<Value = BodySpec> {
         v3(),
         prop::array::uniform3(0.01f64..0.2),
         v3(),
+        prop_oneof![Just(0.0), 0.0f64..0.3],
     )
 }
 
@@ -69,7 +71,7 @@ pub fn build(specs: &[BodySpec]) -> Model<f64, NB, NV> {
     let mut m = Model::new("random").unwrap();
     let mut path: Vec<usize> = Vec::new(); // current root-to-last path
     for (i, s) in specs.iter().enumerate() {
-        let (pc, jk, ax, ax2, rv, tr, mass, com, pm, ir) = *s;
+        let (pc, jk, ax, ax2, rv, tr, mass, com, pm, ir, armature) = *s;
         let parent = if i == 0 || path.is_empty() {
             None
         } else {
@@ -96,6 +98,10 @@ pub fn build(specs: &[BodySpec]) -> Model<f64, NB, NV> {
         }
         let placement = Se3::new(rot(rv), Vec3::from_array(tr).scale(0.5));
         let idx = m.add_body(&format!("j{i}"), parent, joint, placement, inertia).unwrap();
+        if joint.nv() <= 2 {
+            // a second dof's drive a little lighter than the first's
+            m.set_armature(idx, &[armature, 0.7 * armature]).unwrap();
+        }
         // update the path
         match parent {
             None => path.clear(),

@@ -140,8 +140,11 @@ fn run_verify(a: VerifyArgs) -> anyhow::Result<i32> {
     if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
         bail!("--tolerance must be a positive number, got {}", a.tolerance);
     }
-    let model = load(None, Some(&a.urdf), a.base.into())?;
+    let mut model = load(None, Some(&a.urdf), a.base.into())?;
     let rf = ReferenceFile::load(&a.reference)?;
+    // a reference made with rotor inertias (`model.armature`) describes a
+    // robot with them: the URDF has no field for it
+    crate::verify::apply_armature(&mut model, &rf)?;
     let rep = verify(&model, &rf, a.tolerance)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep)?);

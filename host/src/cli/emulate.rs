@@ -83,6 +83,11 @@ pub struct EmulateArgs {
     /// hybrid simulator.
     #[arg(long, value_enum, default_value_t = PlantKind::default())]
     pub plant: PlantKind,
+    /// The drives' armature, kg·m² on every actuated joint (the rotor
+    /// inertia of a geared motor, `J_rotor·N²`), in the simulated robot and
+    /// in the controller's model; the table is used as it is.
+    #[arg(long, value_name = "KG_M2", default_value_t = 0.0)]
+    pub armature: f64,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -112,6 +117,9 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
             anyhow::bail!("{name} must be a probability in [0, 1], got {p}");
         }
     }
+    if !(a.armature.is_finite() && a.armature >= 0.0) {
+        anyhow::bail!("--armature must be finite and not negative (kg·m²), got {}", a.armature);
+    }
     let table = GaitTable::load(&a.gait)?;
     let opts = EmulateOptions {
         law: match a.mode {
@@ -130,6 +138,7 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         kd: if a.firmware_gains { None } else { Some(a.kd) },
         knee_gains: a.knee_gains,
         plant: a.plant,
+        armature: a.armature,
         ..EmulateOptions::default()
     };
     let r = if a.pil {
@@ -163,6 +172,8 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     println!("  distance walked:    {:.4} m (table: {:.4} m)", r.distance_m, r.planned_distance_m);
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);
     println!("  tracking RMS (all): {:.4} rad", r.tracking_rms_all_rad);
+    let peak = r.peak_speed_ratio.iter().copied().fold(0.0f64, f64::max);
+    println!("  fastest joint:      {peak:.2} × its speed limit, while tracking");
     let names = strider_firmware::control::quadruped::JOINT_NAMES;
     for (j, n) in names.iter().enumerate() {
         println!("    {n:<12} rms {:.4} rad  max {:.4} rad", r.tracking_rms_rad.get(j).unwrap_or(&0.0), r.tracking_max_rad.get(j).unwrap_or(&0.0));

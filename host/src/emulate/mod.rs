@@ -37,7 +37,7 @@ use serde::Serialize;
 use strider_firmware::control::approach::MAX_APPROACH_S;
 use strider_firmware::control::base::bryant_base_from_quaternion;
 use strider_firmware::control::mode::ControlMode;
-use strider_firmware::control::{quadruped, quadruped_controller, quadruped_link_config, ControlConfig, Law, Measurement, QuadrupedController};
+use strider_firmware::control::{quadruped, quadruped_link_config, ControlConfig, Controller, Law, Measurement, QuadrupedController};
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 use strider_shared::gait::{Sample, TableHeader};
@@ -121,6 +121,12 @@ pub struct EmulateOptions {
     pub second_upload: Option<(Duration, TableHeader, Vec<Sample>)>,
     /// The simulator the robot runs on.
     pub plant: PlantKind,
+    /// The drives' armature, kg·m² on every actuated joint: the rotor
+    /// inertia a geared motor adds, `J_rotor·N²`. It goes into the plant's
+    /// model and into the controller's (computed torque and the Hold's
+    /// static torques use it), not into the gait table, which was
+    /// optimized without it. Zero (the built-in robot's model) by default.
+    pub armature: f64,
 }
 
 /// The derivative gain the CLI passes by default: the firmware's default
@@ -153,6 +159,7 @@ impl Default for EmulateOptions {
             configure: None,
             second_upload: None,
             plant: PlantKind::default(),
+            armature: 0.0,
         }
     }
 }
@@ -196,6 +203,10 @@ pub struct EmulateReport {
     pub tracking_max_rad: Vec<f64>,
     /// RMS over all joints, rad.
     pub tracking_rms_all_rad: f64,
+    /// The simulated robot's largest joint speed while tracking over that
+    /// joint's speed limit, per joint (`> 1`: faster than its motor can
+    /// turn; the overspeed monitor damps at `overspeed_factor` times).
+    pub peak_speed_ratio: Vec<f64>,
     /// Smallest S_H seen while tracking (None: never computed).
     pub min_s_h: Option<f64>,
     /// Frames the host sent.
@@ -346,7 +357,8 @@ impl Sil {
     /// The controller (law, gains per `opts`) in Idle and its link.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
         let cfg = quadruped_link_config(opts.watchdog.as_micros() as u64, [0, 1, 0]).map_err(|e| anyhow::anyhow!("link config: {e:?}"))?;
-        let fw_model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
+        let mut fw_model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
+        fw_model.set_drive_armature(opts.armature as f32).map_err(|e| anyhow::anyhow!("armature {} kg·m²: {e}", opts.armature))?;
         let mut config = ControlConfig::for_model(&fw_model);
         if let Some(kd) = opts.kd {
             config.kd = [kd; strider_shared::MAX_JOINTS];
@@ -361,7 +373,7 @@ impl Sil {
         if let Some(f) = opts.configure {
             f(&mut config);
         }
-        let mut ctl = quadruped_controller(Some(config)).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
+        let mut ctl = Controller::new(fw_model, config, &quadruped::FOOT_FRAMES).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
         ctl.set_law(opts.law);
         Ok(Sil { link: Box::new(Link::new(cfg)), end: Box::new(SerialEnd::new()), ctl: Box::new(ctl) })
     }
@@ -413,6 +425,8 @@ pub struct Device<F: Firmware = Sil> {
     noise_v: f64,
     delay_steps: usize,
     measured_contacts: bool,
+    /// The actuated joints' speed limits (rad/s), from the plant's model.
+    speed_limits: [f64; NJ],
     /// `STRIDER_EMULATE_TRACE=N`: print the state every N steps (25 if N is
     /// not a number), read once.
     trace_every: Option<u64>,
@@ -429,6 +443,8 @@ pub struct Device<F: Firmware = Sil> {
 pub struct Log {
     sum_sq: [f64; NJ],
     max_abs: [f64; NJ],
+    /// Largest |q̇| over the speed limit, per joint, while tracking.
+    peak_speed_ratio: [f64; NJ],
     /// Steps in Track.
     pub track_steps: u64,
     /// Smallest S_H in Track.
@@ -484,7 +500,12 @@ impl Device {
 impl<F: Firmware> Device<F> {
     /// The standing robot driven by `fw`.
     pub fn with_firmware(fw: F, opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let sim = Plant::new(opts.plant, PERIOD_US as f64 * 1e-6)?;
+        let sim = Plant::new(opts.plant, PERIOD_US as f64 * 1e-6, opts.armature)?;
+        let mut speed_limits = [f64::INFINITY; NJ];
+        let limits = sim.model().bodies.iter().skip(1).flat_map(|b| b.velocity.iter().take(b.nv()).copied());
+        for (o, l) in speed_limits.iter_mut().zip(limits) {
+            *o = l;
+        }
         Ok(Device {
             fw,
             sim,
@@ -495,6 +516,7 @@ impl<F: Firmware> Device<F> {
             noise_v: opts.noise_v,
             delay_steps: opts.delay_steps,
             measured_contacts: opts.measured_contacts,
+            speed_limits,
             trace_every: std::env::var("STRIDER_EMULATE_TRACE").ok().map(|v| v.parse().unwrap_or(25u64).max(1)),
             steps: 0,
             nan_at_step: None,
@@ -588,6 +610,8 @@ impl<F: Firmware> Device<F> {
                 let e = out.tracking_error.get(j).copied().unwrap_or(0.0) as f64;
                 self.log.sum_sq[j] += e * e;
                 self.log.max_abs[j] = self.log.max_abs[j].max(e.abs());
+                let w = self.sim.v().get(6 + j).copied().unwrap_or(0.0).abs() / self.speed_limits[j];
+                self.log.peak_speed_ratio[j] = self.log.peak_speed_ratio[j].max(w);
             }
             if let Some(s) = out.s_h {
                 let s = s as f64;
@@ -890,6 +914,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
             tracking_rms_rad: rms,
             tracking_max_rad: l.max_abs.to_vec(),
             tracking_rms_all_rad: all,
+            peak_speed_ratio: l.peak_speed_ratio.to_vec(),
             min_s_h: l.min_s_h,
             frames_sent,
             frames_retransmitted,

@@ -471,6 +471,9 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
     if opts.knee_gains.is_some() {
         bail!("--pil runs the board firmware's gains; --knee-gains is software in the loop only");
     }
+    if opts.armature != 0.0 {
+        bail!("--pil runs the board firmware's model, which has no armature; --armature is software in the loop only");
+    }
     if opts.kd != Some(BOARD_KD) {
         bail!("--pil runs the board firmware's gains (kd = {BOARD_KD} N·m·s/rad, the control crate's default); --kd and --firmware-gains are software in the loop only");
     }

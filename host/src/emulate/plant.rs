@@ -34,9 +34,12 @@ pub enum Plant {
 }
 
 impl Plant {
-    /// The built-in quadruped (quaternion base) with point feet, standing.
-    pub fn new(kind: PlantKind, period_s: f64) -> anyhow::Result<Self> {
-        let model: RobotModel = robot::quadruped_quaternion()?;
+    /// The built-in quadruped (quaternion base) with point feet, standing;
+    /// `armature` (kg·m², every actuated joint: `J_rotor·N²` of its motor and
+    /// gear) added to the model's joint-space inertia.
+    pub fn new(kind: PlantKind, period_s: f64, armature: f64) -> anyhow::Result<Self> {
+        let mut model: RobotModel = robot::quadruped_quaternion()?;
+        model.set_drive_armature(armature).map_err(|e| anyhow::anyhow!("armature {armature} kg·m²: {e}"))?;
         let mut plant = match kind {
             PlantKind::TimeStepping => {
                 let cfg = TimeSteppingConfig { dt: period_s / 4.0, ..TimeSteppingConfig::default() };

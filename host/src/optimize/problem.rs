@@ -89,6 +89,12 @@ pub struct RobotSpec {
     /// zero while the foot is in the air (Fig. 2, "with ankle torques").
     #[serde(default)]
     pub ankle_torque: bool,
+    /// The drives' armature, kg·m² on every actuated joint: the rotor inertia
+    /// a geared motor adds to its joint, `J_rotor·N²` (a rotor of 0.1 g·cm²
+    /// behind a 100:1 gear is 1e-4 kg·m²). Zero (rigid links only) by
+    /// default; the emulator's `--armature` gives the robot the same.
+    #[serde(default)]
+    pub armature: f64,
 }
 
 /// One phase of the contact schedule.
@@ -483,6 +489,9 @@ impl GaitProblem {
         }
         if self.robot.feet.is_empty() {
             return Err(invalid("robot.feet", "at least one foot frame"));
+        }
+        if !(self.robot.armature.is_finite() && self.robot.armature >= 0.0) {
+            return Err(invalid("robot.armature", format!("must be finite and not negative (kg·m²), got {}", self.robot.armature)));
         }
         if self.phases.is_empty() {
             return Err(invalid("phases", "at least one phase"));

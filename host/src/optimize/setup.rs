@@ -141,6 +141,8 @@ impl Setup {
         if model.nq() != model.nv() {
             return Err(invalid("robot", "the optimizer needs nq = nv (Bryant or planar base, no quaternions)"));
         }
+        let mut model = model;
+        model.set_drive_armature(p.robot.armature).map_err(|e| invalid("robot.armature", e.to_string()))?;
         let root = model.bodies.first().ok_or_else(|| invalid("robot", "empty model"))?;
         let (contact_axes, root_nv) = match root.joint {
             Joint::Planar => (vec![0, 2], 3),

@@ -798,7 +798,7 @@ impl<const NB: usize, const NV: usize> Simulator<NB, NV> {
         let v = self.x[nq..].to_vec();
         let p = &mut self.plant;
         forward_kinematics(&p.model, &mut p.data, &qn, Some(&v), None)?;
-        Ok(kinetic_energy(&p.model, &p.data) + potential_energy(&p.model, &p.data))
+        Ok(kinetic_energy(&p.model, &p.data, &v) + potential_energy(&p.model, &p.data))
     }
 
     /// Centroidal momentum `[p; L_G]` (world axes; angular about the CoM) and

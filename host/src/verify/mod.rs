@@ -130,6 +130,25 @@ impl Acc {
     }
 }
 
+/// Give `model` the armature of `rf` (`model.armature`, Pinocchio's `v`
+/// order), joint by joint through the joints' names; a file without one
+/// leaves the model as it is.
+pub fn apply_armature<const NB: usize, const NV: usize>(model: &mut Model<f64, NB, NV>, rf: &ReferenceFile) -> anyhow::Result<()> {
+    let arm = &rf.model.armature;
+    if arm.is_empty() {
+        return Ok(());
+    }
+    if arm.len() != rf.model.nv {
+        bail!("model.armature has {} entries, the reference's nv is {}", arm.len(), rf.model.nv);
+    }
+    for j in &rf.model.joints {
+        let b = model.body_index(&j.name).ok_or_else(|| anyhow!("reference joint `{}` has no joint of that name in the model", j.name))?;
+        let a = arm.get(j.idx_v..j.idx_v + j.nv).ok_or_else(|| anyhow!("joint `{}`: its rows are past model.armature", j.name))?;
+        model.set_armature(b, a).map_err(|e| anyhow!("joint `{}`: {e}", j.name))?;
+    }
+    Ok(())
+}
+
 /// Verify `model` against every quantity that `rf` holds. The model's joints
 /// are matched to the reference's by name; contacts use the frames named in
 /// the reference (`contact_frames`), which the model must have.
@@ -169,6 +188,7 @@ pub fn verify<const NB: usize, const NV: usize>(
         "impulses",
         "integrate",
         "total_mass",
+        "minv",
     ];
     let mut accs: Vec<Acc> = names.iter().map(|_| Acc::default()).collect();
     let mut data: Box<Data<f64, NB, NV>> = Box::default();
@@ -254,6 +274,14 @@ fn verify_state<const NB: usize, const NV: usize>(
         let mut out = vec![0.0; model.nq()];
         model.integrate(&q, &v, dt, &mut out).map_err(e)?;
         accs[17].add(&map.from_model_q(&out), q1);
+    }
+    if let Some(mi) = &s.minv {
+        dynamics::minv(model, data, &q).map_err(e)?;
+        for (r, row) in mi.iter().enumerate() {
+            let mr = map.v.get(r).copied().ok_or_else(|| anyhow!("minv has more rows than nv"))?;
+            let got: Vec<f64> = (0..nv).map(|c| data.minv[mr][map.v[c]]).collect();
+            accs[19].add(&got, row);
+        }
     }
     let _ = compute_joint_jacobians::<f64, NB, NV>;
     Ok(())

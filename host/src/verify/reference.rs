@@ -40,6 +40,10 @@ pub struct RefModel {
     pub contact_kind: String,
     /// One entry per joint.
     pub joints: Vec<RefJoint>,
+    /// Pinocchio's `model.armature` in its `v` order (kg·m²; zero on the
+    /// free-flyer's rows), where the file was made with one; empty: none.
+    #[serde(default)]
+    pub armature: Vec<f64>,
 }
 
 /// A placement in the reference files.
@@ -131,6 +135,9 @@ pub struct RefState {
     pub a: Vec<f64>,
     pub tau_rnea: Vec<f64>,
     pub mass_matrix: Vec<Vec<f64>>,
+    /// `M(q)⁻¹` (`pin.computeMinverse`), where the file has it.
+    #[serde(default)]
+    pub minv: Option<Vec<Vec<f64>>>,
     pub nonlinear_effects: Vec<f64>,
     pub generalized_gravity: Vec<f64>,
     pub com: Vec<f64>,
@@ -216,6 +223,9 @@ pub fn model_from_reference<const NB: usize, const NV: usize>(m: &RefModel) -> a
         model
             .set_limits(idx, &j.lower_position_limit, &j.upper_position_limit, &j.effort_limit, &j.velocity_limit)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
+        if let Some(a) = m.armature.get(j.idx_v..j.idx_v + j.nv) {
+            model.set_armature(idx, a).map_err(|e| anyhow::anyhow!("joint {}: {e}", j.name))?;
+        }
     }
     Ok(model)
 }
