@@ -156,8 +156,8 @@ fn peak_speed_ratio(r: &EmulateReport) -> f64 {
 /// default gains: PD with one period (without the armature it needs
 /// `DELAY_TOLERANT_KNEE`), computed torque with two (without it, it falls
 /// with one). The swing leg's fastest mode is the knee's, and the rotor is
-/// ten times the shank's 1e-5 kg·m². The fastest joint reaches 2.6 times
-/// its speed limit under PD and 7.5 times under computed torque with two
+/// ten times the shank's 1e-5 kg·m². The fastest joint reaches 2.4 times
+/// its speed limit under PD and 7.7 times under computed torque with two
 /// periods of delay, where the armature-free robot whips its knees to 24
 /// times it without any delay (BENCHMARKS.md, "Emulator", fourteenth
 /// session).
