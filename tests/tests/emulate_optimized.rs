@@ -143,6 +143,9 @@ fn pd_with_delay_tolerant_knees_walks_every_optimized_trot_with_one_period_of_de
 /// [`ARMATURE`] kg·m² on every joint), with its IPOPT solution.
 const ARMATURE_TOML: &str = include_str!("../../examples/quadruped-trot-armature-demo.toml");
 const ARMATURE_SOLUTION: &str = include_str!("../../examples/quadruped-trot-armature-demo-solution.json");
+/// Its stability-weighted companion (Fig. 4), on the same robot.
+const WEIGHTED_ARMATURE_TOML: &str = include_str!("../../examples/quadruped-trot-stability-armature-demo.toml");
+const WEIGHTED_ARMATURE_SOLUTION: &str = include_str!("../../examples/quadruped-trot-stability-armature-demo-solution.json");
 /// The armature of that problem, kg·m²: `J_rotor·N²` of a 0.1 g·cm² rotor
 /// behind a 100:1 gear (an estimate).
 const ARMATURE: f64 = 1e-4;
@@ -159,13 +162,20 @@ fn peak_speed_ratio(r: &EmulateReport) -> f64 {
 /// ten times the shank's 1e-5 kg·m². The fastest joint reaches 2.4 times
 /// its speed limit under PD and 7.7 times under computed torque with two
 /// periods of delay, where the armature-free robot whips its knees to 24
-/// times it without any delay (BENCHMARKS.md, "Emulator", fourteenth
-/// session).
+/// times it without any delay. The stability-weighted trot of that robot
+/// walks under PD with one period too (BENCHMARKS.md, "Emulator",
+/// fourteenth session).
 #[test]
 fn a_trot_optimized_with_rotor_inertia_walks_with_delay_at_the_default_gains() {
-    for (label, law, delay_steps, peak_max) in [("PD, 1 ms delay", Law::PdFeedForward, 1, 4.0), ("CT, 2 ms delay", Law::ComputedTorque, 2, 10.0)] {
+    let energy = (ARMATURE_SOLUTION, ARMATURE_TOML);
+    let weighted = (WEIGHTED_ARMATURE_SOLUTION, WEIGHTED_ARMATURE_TOML);
+    for (label, (sol, toml), law, delay_steps, peak_max) in [
+        ("PD, 1 ms delay", energy, Law::PdFeedForward, 1, 4.0),
+        ("CT, 2 ms delay", energy, Law::ComputedTorque, 2, 10.0),
+        ("weighted, PD, 1 ms delay", weighted, Law::PdFeedForward, 1, 4.0),
+    ] {
         let opts = EmulateOptions { law, delay_steps, armature: ARMATURE, ..EmulateOptions::default() };
-        let r = run_with(&format!("armature trot, {label}"), ARMATURE_SOLUTION, ARMATURE_TOML, opts);
+        let r = run_with(&format!("armature trot, {label}"), sol, toml, opts);
         let peak = peak_speed_ratio(&r);
         eprintln!("armature trot, {label}: fastest joint {peak:.2} × its limit");
         assert!(peak < peak_max, "{label}: fastest joint {peak} × its speed limit");
