@@ -150,10 +150,6 @@ const WEIGHTED_ARMATURE_SOLUTION: &str = include_str!("../../examples/quadruped-
 /// behind a 100:1 gear (an estimate).
 const ARMATURE: f64 = 1e-4;
 
-fn peak_speed_ratio(r: &EmulateReport) -> f64 {
-    r.peak_speed_ratio.iter().copied().fold(0.0, f64::max)
-}
-
 /// With the drives' inertia in the robot and in the controller's model, and
 /// a gait optimized for it, both laws walk with measurement delay at the
 /// default gains: PD with one period (without the armature it needs
@@ -176,7 +172,7 @@ fn a_trot_optimized_with_rotor_inertia_walks_with_delay_at_the_default_gains() {
     ] {
         let opts = EmulateOptions { law, delay_steps, armature: ARMATURE, ..EmulateOptions::default() };
         let r = run_with(&format!("armature trot, {label}"), sol, toml, opts);
-        let peak = peak_speed_ratio(&r);
+        let peak = r.fastest_joint_ratio();
         eprintln!("armature trot, {label}: fastest joint {peak:.2} × its limit");
         assert!(peak < peak_max, "{label}: fastest joint {peak} × its speed limit");
     }
@@ -193,7 +189,7 @@ fn rotor_inertia_lets_computed_torque_walk_the_demo_trot_with_a_period_of_delay(
     let bare = run_with("demo trot, CT, rigid drives", TROT_SOLUTION, TROT_TOML, ct(0, 0.0));
     let geared = run_with("demo trot, CT, armature", TROT_SOLUTION, TROT_TOML, ct(0, ARMATURE));
     let delayed = run_with("demo trot, CT, armature, 1 ms delay", TROT_SOLUTION, TROT_TOML, ct(1, ARMATURE));
-    let (pb, pg, pd) = (peak_speed_ratio(&bare), peak_speed_ratio(&geared), peak_speed_ratio(&delayed));
+    let (pb, pg, pd) = (bare.fastest_joint_ratio(), geared.fastest_joint_ratio(), delayed.fastest_joint_ratio());
     eprintln!("fastest joint over its limit: rigid {pb:.1}, armature {pg:.1}, armature and delay {pd:.1}");
     assert!(pg < 0.25 * pb, "armature {pg} vs rigid {pb}");
     assert!(pd < 8.0, "with delay {pd}");
@@ -232,7 +228,7 @@ fn tune_optimized_trots() {
         }
         opts.configure = Some(|c| strider_tests::apply_tuning("STRIDER_CT", c));
         let r = emulate(Some(&t), &opts).unwrap();
-        let peak = r.peak_speed_ratio.iter().copied().fold(0.0f64, f64::max);
+        let peak = r.fastest_joint_ratio();
         eprintln!(
             "{name}: fell {} ({:?}), {} cycles, rms {:.4} rad, walked {:.3} of {:.3} m, fastest joint {peak:.1} × its limit",
             r.fell, r.fall_reason, r.cycles_completed, r.tracking_rms_all_rad, r.distance_m, r.planned_distance_m

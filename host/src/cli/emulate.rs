@@ -172,8 +172,7 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     println!("  distance walked:    {:.4} m (table: {:.4} m)", r.distance_m, r.planned_distance_m);
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);
     println!("  tracking RMS (all): {:.4} rad", r.tracking_rms_all_rad);
-    let peak = r.peak_speed_ratio.iter().copied().fold(0.0f64, f64::max);
-    println!("  fastest joint:      {peak:.2} × its speed limit, while tracking");
+    println!("  fastest joint:      {:.2} × its speed limit, while tracking", r.fastest_joint_ratio());
     let names = strider_firmware::control::quadruped::JOINT_NAMES;
     for (j, n) in names.iter().enumerate() {
         println!("    {n:<12} rms {:.4} rad  max {:.4} rad", r.tracking_rms_rad.get(j).unwrap_or(&0.0), r.tracking_max_rad.get(j).unwrap_or(&0.0));

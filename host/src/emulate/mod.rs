@@ -261,6 +261,14 @@ pub struct EmulateReport {
     pub instructions_per_hold_step: Option<InstructionStats>,
 }
 
+impl EmulateReport {
+    /// The largest of [`EmulateReport::peak_speed_ratio`]: the fastest joint
+    /// over its speed limit while tracking.
+    pub fn fastest_joint_ratio(&self) -> f64 {
+        self.peak_speed_ratio.iter().copied().fold(0.0, f64::max)
+    }
+}
+
 /// A table activation as the firmware made it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ActivationRecord {

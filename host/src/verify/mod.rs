@@ -130,23 +130,9 @@ impl Acc {
     }
 }
 
-/// Give `model` the armature of `rf` (`model.armature`, Pinocchio's `v`
-/// order), joint by joint through the joints' names; a file without one
-/// leaves the model as it is.
+/// Give `model` the armature of `rf` ([`reference::apply_armature`]).
 pub fn apply_armature<const NB: usize, const NV: usize>(model: &mut Model<f64, NB, NV>, rf: &ReferenceFile) -> anyhow::Result<()> {
-    let arm = &rf.model.armature;
-    if arm.is_empty() {
-        return Ok(());
-    }
-    if arm.len() != rf.model.nv {
-        bail!("model.armature has {} entries, the reference's nv is {}", arm.len(), rf.model.nv);
-    }
-    for j in &rf.model.joints {
-        let b = model.body_index(&j.name).ok_or_else(|| anyhow!("reference joint `{}` has no joint of that name in the model", j.name))?;
-        let a = arm.get(j.idx_v..j.idx_v + j.nv).ok_or_else(|| anyhow!("joint `{}`: its rows are past model.armature", j.name))?;
-        model.set_armature(b, a).map_err(|e| anyhow!("joint `{}`: {e}", j.name))?;
-    }
-    Ok(())
+    reference::apply_armature(model, &rf.model)
 }
 
 /// Verify `model` against every quantity that `rf` holds. The model's joints

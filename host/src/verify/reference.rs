@@ -223,9 +223,26 @@ pub fn model_from_reference<const NB: usize, const NV: usize>(m: &RefModel) -> a
         model
             .set_limits(idx, &j.lower_position_limit, &j.upper_position_limit, &j.effort_limit, &j.velocity_limit)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        if let Some(a) = m.armature.get(j.idx_v..j.idx_v + j.nv) {
-            model.set_armature(idx, a).map_err(|e| anyhow::anyhow!("joint {}: {e}", j.name))?;
-        }
     }
+    apply_armature(&mut model, m)?;
     Ok(model)
+}
+
+/// Give `model` the armature of `m` (`model.armature`, Pinocchio's `v`
+/// order), joint by joint through the joints' names; a file without one
+/// leaves the model as it is.
+pub fn apply_armature<const NB: usize, const NV: usize>(model: &mut Model<f64, NB, NV>, m: &RefModel) -> anyhow::Result<()> {
+    let arm = &m.armature;
+    if arm.is_empty() {
+        return Ok(());
+    }
+    if arm.len() != m.nv {
+        anyhow::bail!("model.armature has {} entries, the reference's nv is {}", arm.len(), m.nv);
+    }
+    for j in &m.joints {
+        let b = model.body_index(&j.name).ok_or_else(|| anyhow::anyhow!("reference joint `{}` has no joint of that name in the model", j.name))?;
+        let a = arm.get(j.idx_v..j.idx_v + j.nv).ok_or_else(|| anyhow::anyhow!("joint `{}`: its rows are past model.armature", j.name))?;
+        model.set_armature(b, a).map_err(|e| anyhow::anyhow!("joint `{}`: {e}", j.name))?;
+    }
+    Ok(())
 }
