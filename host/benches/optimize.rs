@@ -1,7 +1,8 @@
 //! Optimizer benchmarks: the evaluation of the transcribed biped walk at 100
 //! intervals (constraints, and constraints with the exact sparse Jacobian by
-//! dual numbers, the exact Hessian of the Lagrangian by second-order dual
-//! numbers), and the transcription itself.
+//! dual numbers, the exact Hessian of the Lagrangian by forward-over-reverse
+//! passes on the tape), the transcription itself, and the Hessian of the
+//! paper's 44-point quadruped trot.
 //!
 //! `cargo bench -p strider-host --bench optimize`
 
@@ -14,7 +15,13 @@ fn setup(intervals: usize) -> (Transcription, Vec<f64>) {
     let text = include_str!("../../examples/biped-walk-50mpm.toml");
     let mut p = GaitProblem::from_toml(text, "biped-walk-50mpm.toml").unwrap();
     p.grid.intervals = intervals;
-    let s = Arc::new(Setup::new(&p).unwrap());
+    at_guess(&p)
+}
+
+/// The transcription of `p` on its own grid and the heuristic guess.
+fn at_guess(p: &GaitProblem) -> (Transcription, Vec<f64>) {
+    let intervals = p.grid.intervals;
+    let s = Arc::new(Setup::new(p).unwrap());
     let tr = Transcription::new(s, &guess::uniform(&[1.0], intervals));
     let x = guess::heuristic(&tr, &guess::GuessParams { step_length: None, crouch: None });
     (tr, x)
@@ -52,6 +59,18 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let s = tr.s.clone();
             black_box(Transcription::new(s, &guess::uniform(&[1.0], 100)).jrow.len())
+        })
+    });
+    let text = include_str!("../../examples/quadruped-trot.toml");
+    let p = GaitProblem::from_toml(text, "quadruped-trot.toml").unwrap();
+    let (tr, x) = at_guess(&p);
+    let lam = vec![0.5; tr.m()];
+    let mut hv = vec![0.0; tr.hrow.len()];
+    let _ = tr.eval(&x, true);
+    c.bench_function("quadruped trot 43 intervals: exact Hessian of the Lagrangian (jacobian cached)", |b| {
+        b.iter(|| {
+            tr.hessian(&x, 1.0, &lam, &mut hv);
+            black_box(hv[0])
         })
     });
 }

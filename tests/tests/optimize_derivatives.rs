@@ -148,3 +148,38 @@ fn evaluation_timing() {
     let (v, row) = tr.max_violation(&x);
     eprintln!("guess violation {v:.3e} at {:?}", row.map(|r| tr.row_name(r)));
 }
+
+/// The cost of one evaluation of the paper's 44-point trot
+/// (`examples/quadruped-trot.toml`, 43 intervals) at the heuristic guess:
+/// the numbers in BENCHMARKS.md (run with `--nocapture`; not a speed test).
+#[test]
+fn quadruped_evaluation_timing() {
+    let text = include_str!("../../examples/quadruped-trot.toml");
+    let p = GaitProblem::from_toml(text, "quadruped-trot.toml").unwrap();
+    let n = p.grid.intervals;
+    let s = Arc::new(Setup::new(&p).unwrap());
+    let fr = guess::uniform(&[1.0], n);
+    let tr = Transcription::new(s, &fr);
+    let gp = guess::GuessParams { step_length: None, crouch: None };
+    let x = guess::heuristic(&tr, &gp);
+    let t0 = Instant::now();
+    let _ = tr.eval(&x, true);
+    let t1 = Instant::now();
+    let lam = vec![0.5; tr.m()];
+    let mut hv = vec![0.0; tr.hrow.len()];
+    tr.hessian(&x, 1.0, &lam, &mut hv);
+    let t2 = Instant::now();
+    tr.hessian(&x, 1.0, &lam, &mut hv);
+    let t3 = Instant::now();
+    assert!(hv.iter().all(|v| v.is_finite()));
+    eprintln!(
+        "quadruped trot, {n} intervals: eval+jac {:?}, hessian {:?} (first {:?}); n {} m {} jacobian nnz {} hessian nnz {}",
+        t1 - t0,
+        t3 - t2,
+        t2 - t1,
+        tr.n,
+        tr.m(),
+        tr.jrow.len(),
+        tr.hrow.len()
+    );
+}

@@ -1,10 +1,13 @@
 //! Exact derivatives by forward-mode dual numbers through the firmware's
 //! dynamics: a function of a few inputs (one collocation point, one interval,
 //! one boundary) is evaluated on [`Dual`]`<f64, 8>` numbers, 8 input directions
-//! per pass, and its dense Jacobian read off the derivative parts.
+//! per pass, and its dense Jacobian read off the derivative parts; its
+//! weighted Hessian by forward-over-reverse passes on [`Rev`] numbers
+//! ([`super::rev`]).
 
 use crate::robots::{NB, NV};
 use strider_firmware::model::{Data, Model};
+use super::rev::{seeded_inputs, Rev, Tape};
 use strider_firmware::scalar::{Dual, Real};
 
 /// Directions per dual pass.
@@ -99,69 +102,113 @@ impl Ad {
     }
 }
 
-/// The second-order dual number of the Hessian passes: `re.eps` carries the
-/// inner directions, `eps[l].re` the outer ones, `eps[l].eps[k]` the second
-/// derivative along outer direction `l` and inner direction `k`.
-pub type D88 = Dual<D8, CHUNK>;
-
-/// Workspace for weighted Hessians ([`D88`]).
+/// Workspace for weighted Hessians by forward-over-reverse passes
+/// ([`super::rev::Rev`] on the thread's tape).
 pub struct Ad2 {
-    /// Second-order dual workspace.
-    pub h: Ws<D88>,
-    zh: Vec<D88>,
-    outh: Vec<D88>,
+    /// The model and its workspace in [`Rev`].
+    pub h: Ws<Rev>,
+    zr: Vec<Rev>,
+    outr: Vec<Rev>,
+    adj: Vec<D8>,
 }
 
 impl Ad2 {
     /// A workspace for `model`.
     pub fn new(model: &Model<f64, NB, NV>) -> Self {
-        Ad2 { h: Ws::new(model), zh: Vec::new(), outh: Vec::new() }
+        Ad2 { h: Ws::new(model), zr: Vec::new(), outr: Vec::new(), adj: Vec::new() }
     }
 
     /// The weighted Hessian `H = Σ_r w_r ∇²f_r(z)` on the inputs `vars`
     /// (indices into `z`; every other input is held constant), into `h`
-    /// (row-major, `vars.len()²`, symmetric). `vars` is split into chunks of
-    /// [`CHUNK`]; only the chunk pairs `(a, b)`, `a <= b`, listed in `pairs`
-    /// are computed (one [`D88`] pass each: inner seeds on chunk `a`, outer on
-    /// chunk `b`); the entries of the other pairs are left zero.
-    pub fn hessian<F: Func>(
-        &mut self,
-        f: &F,
-        z: &[f64],
-        w: &[f64],
-        vars: &[usize],
-        pairs: &[(usize, usize)],
-        h: &mut Vec<f64>,
-    ) {
+    /// (row-major, `vars.len()²`, symmetric). Only the columns (and, by
+    /// symmetry, rows) of the positions `cols` (into `vars`) are computed,
+    /// [`CHUNK`] per pass; every entry with neither index in `cols` is left
+    /// zero, so `cols` must cover the nonzero pattern. Where both indices are
+    /// in `cols` the entry is the mean of the two columns' values.
+    pub fn hessian<F: Func>(&mut self, f: &F, z: &[f64], w: &[f64], vars: &[usize], cols: &[usize], h: &mut Vec<f64>) {
         let na = vars.len();
         h.clear();
         h.resize(na * na, 0.0);
-        for &(a, b) in pairs {
-            self.zh.clear();
-            self.zh.extend(z.iter().map(|&x| D88::constant(D8::constant(x))));
-            for k in 0..CHUNK {
-                if let Some(&i) = vars.get(a * CHUNK + k) {
-                    self.zh[i].re.eps[k] = 1.0;
-                }
-                if let Some(&i) = vars.get(b * CHUNK + k) {
-                    self.zh[i].eps[k].re = 1.0;
+        let mut col = vec![false; na];
+        for &pc in cols {
+            col[pc] = true;
+        }
+        for chunk in cols.chunks(CHUNK) {
+            seeded_inputs(z, vars, chunk, &mut self.zr);
+            self.outr.clear();
+            f.eval(&mut self.h, &self.zr, &mut self.outr);
+            Tape::sweep(&self.outr, w, &mut self.adj);
+            for (k, &pc) in chunk.iter().enumerate() {
+                for pi in 0..na {
+                    let v = self.adj.get(pi).map(|a| a.eps[k]).unwrap_or(0.0);
+                    if col[pi] {
+                        // both columns computed: the mean of the two,
+                        // symmetric in its round-off
+                        h[pi * na + pc] += 0.5 * v;
+                        h[pc * na + pi] += 0.5 * v;
+                    } else {
+                        h[pi * na + pc] = v;
+                        h[pc * na + pi] = v;
+                    }
                 }
             }
-            self.outh.clear();
-            f.eval(&mut self.h, &self.zh, &mut self.outh);
-            for l in 0..CHUNK {
-                let pi = b * CHUNK + l;
-                if pi >= na {
-                    break;
-                }
+        }
+    }
+}
+
+/// Weighted Hessians by second-order forward dual numbers, one
+/// `Dual<Dual<f64, 8>, 8>` pass per pair of 8-input chunks: the reference
+/// that the tape's Hessians are checked against.
+#[cfg(test)]
+pub struct Ad2Forward {
+    h: Ws<Dual<D8, CHUNK>>,
+    zh: Vec<Dual<D8, CHUNK>>,
+    outh: Vec<Dual<D8, CHUNK>>,
+}
+
+#[cfg(test)]
+impl Ad2Forward {
+    /// A workspace for `model`.
+    pub fn new(model: &Model<f64, NB, NV>) -> Self {
+        Ad2Forward { h: Ws::new(model), zh: Vec::new(), outh: Vec::new() }
+    }
+
+    /// The dense weighted Hessian on `vars`, as [`Ad2::hessian`] with every
+    /// column.
+    pub fn hessian<F: Func>(&mut self, f: &F, z: &[f64], w: &[f64], vars: &[usize], h: &mut Vec<f64>) {
+        type D88 = Dual<D8, CHUNK>;
+        let na = vars.len();
+        h.clear();
+        h.resize(na * na, 0.0);
+        let nc = na.div_ceil(CHUNK);
+        for a in 0..nc {
+            for b in a..nc {
+                self.zh.clear();
+                self.zh.extend(z.iter().map(|&x| D88::constant(D8::constant(x))));
                 for k in 0..CHUNK {
-                    let pj = a * CHUNK + k;
-                    if pj >= na {
+                    if let Some(&i) = vars.get(a * CHUNK + k) {
+                        self.zh[i].re.eps[k] = 1.0;
+                    }
+                    if let Some(&i) = vars.get(b * CHUNK + k) {
+                        self.zh[i].eps[k].re = 1.0;
+                    }
+                }
+                self.outh.clear();
+                f.eval(&mut self.h, &self.zh, &mut self.outh);
+                for l in 0..CHUNK {
+                    let pi = b * CHUNK + l;
+                    if pi >= na {
                         break;
                     }
-                    let s: f64 = self.outh.iter().zip(w).map(|(o, &wr)| wr * o.eps[l].eps[k]).sum();
-                    h[pi * na + pj] = s;
-                    h[pj * na + pi] = s;
+                    for k in 0..CHUNK {
+                        let pj = a * CHUNK + k;
+                        if pj >= na {
+                            break;
+                        }
+                        let s: f64 = self.outh.iter().zip(w).map(|(o, &wr)| wr * o.eps[l].eps[k]).sum();
+                        h[pi * na + pj] = s;
+                        h[pj * na + pi] = s;
+                    }
                 }
             }
         }

@@ -167,6 +167,11 @@ impl Margin {
 }
 
 /// Solve the margin problem of `tr` from `x` (a failed gait point). `None`
+/// The fewest iterations [`super::solve`] gives the margin problem, whatever
+/// the gait's own budget (ripopt, exact Hessian, the unreachable 50 m/min
+/// walk on 6 intervals: more than 150 from the start).
+pub const MARGIN_MIN_ITERATIONS: usize = 400;
+
 /// if the problem has no actuator limits.
 pub fn actuator_margin(tr: &Transcription, x: &[f64], solver: &dyn NlpSolver, opt: &SolveOptions) -> Option<Margin> {
     let nlp = MarginNlp::new(tr)?;

@@ -6,6 +6,7 @@
 //! * [`setup`]: the problem resolved against its robot.
 //! * [`funcs`]: the constraint and objective functions, generic over the scalar.
 //! * [`ad`]: their exact Jacobians by forward-mode [`strider_firmware::scalar::Dual`] numbers.
+//! * [`rev`]: the tape of their exact Hessians (forward-over-reverse).
 //! * [`transcription`]: Hermite-Simpson collocation into a sparse NLP.
 //! * [`solver`]: the NLP trait with sparse triplets and its backends.
 //! * [`guess`]: the heuristic initial guess, warm start, grid refinement.
@@ -27,6 +28,7 @@ pub mod output;
 pub mod problem;
 pub mod reduced;
 pub mod replay;
+pub mod rev;
 pub mod setup;
 pub mod solver;
 pub mod stability;
@@ -238,10 +240,13 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         // from the last grid's start (measured: the 50 m/min walk on 20
         // intervals converges from there in 251 iterations, not in 400 from
         // the failed point), then from the failed point
-        let mut m = feasibility::actuator_margin(&tr, &last_x0, solver.as_ref(), &base_opt);
+        // its own budget of iterations, at least MARGIN_MIN_ITERATIONS: the
+        // gait's may be a short one on purpose
+        let margin_opt = SolveOptions { max_iter: base_opt.max_iter.max(feasibility::MARGIN_MIN_ITERATIONS), ..base_opt.clone() };
+        let mut m = feasibility::actuator_margin(&tr, &last_x0, solver.as_ref(), &margin_opt);
         if m.as_ref().is_some_and(|m| !m.status.converged()) {
             log(&format!("  actuator margin from the start: {}; again from the failed point", m.as_ref().map(|m| m.summary()).unwrap_or_default()));
-            m = feasibility::actuator_margin(&tr, &x, solver.as_ref(), &base_opt);
+            m = feasibility::actuator_margin(&tr, &x, solver.as_ref(), &margin_opt);
         }
         if let Some(m) = m {
             log(&format!("  actuator margin: {} ({} iterations, {:.3} s)", m.summary(), m.iterations, m.seconds));

@@ -32,7 +32,7 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 
-use super::ad::{Ad, Ad2, CHUNK};
+use super::ad::{Ad, Ad2};
 use super::funcs::{DefectFn, ImpactFn, Kind, LinFn, PointFn, RateFn, StartFn, INTEGRANDS};
 use super::setup::{Setup, SpeedMode};
 
@@ -110,8 +110,11 @@ struct Block {
     ijac: Vec<(usize, usize)>,
     /// Hessian: the inputs that enter nonlinearly (positions into `inputs`).
     hvars: Vec<usize>,
-    /// Hessian: the chunk pairs of `hvars` with a nonzero entry.
-    hpairs: Vec<(usize, usize)>,
+    /// Hessian: the positions in `hvars` whose columns are computed, a
+    /// vertex cover of the nonzero pattern (every nonzero entry has a row or
+    /// a column in it).
+    hcols: Vec<usize>,
+
     /// Hessian: (position i, position j ≤ i in `hvars`, coefficient, triplet).
     hmap: Vec<(usize, usize, f64, usize)>,
     /// Hessian cross terms duration × integrand: (output, input, coefficient
@@ -134,7 +137,7 @@ impl Block {
             jmap: Vec::new(),
             ijac: Vec::new(),
             hvars: Vec::new(),
-            hpairs: Vec::new(),
+            hcols: Vec::new(),
             hmap: Vec::new(),
             tmap: Vec::new(),
             center: None,
@@ -906,7 +909,7 @@ impl Transcription {
             if !b.hvars.is_empty() && wr.iter().any(|&v| v != 0.0) {
                 z.clear();
                 z.extend(b.inputs.iter().map(|inp| inp.iter().map(|&(v, c)| c * x[v]).sum::<f64>()));
-                with_f!(&b.f, g => ad2.hessian(g, z, wr, &b.hvars, &b.hpairs, h));
+                with_f!(&b.f, g => ad2.hessian(g, z, wr, &b.hvars, &b.hcols, h));
                 let na = b.hvars.len();
                 vals.extend(b.hmap.iter().map(|&(pi, pj, c, _)| c * h[pi * na + pj]));
             } else {
@@ -1051,12 +1054,41 @@ fn hessian_workers() -> usize {
         .clamp(1, 8)
 }
 
+/// A small vertex cover of the graph on `n` vertices whose edges are the
+/// nonzero entries `(i, j)` of a symmetric matrix's lower triangle: every
+/// vertex with a nonzero diagonal, then greedily the vertex that covers the
+/// most uncovered edges. Returned in increasing order.
+fn vertex_cover(n: usize, nz: &[(usize, usize)]) -> Vec<usize> {
+    let mut inc = vec![false; n];
+    for &(i, j) in nz {
+        if i == j {
+            inc[i] = true;
+        }
+    }
+    loop {
+        let mut deg = vec![0usize; n];
+        for &(i, j) in nz {
+            if !inc[i] && !inc[j] {
+                deg[i] += 1;
+                deg[j] += 1;
+            }
+        }
+        // the first of the largest degree, for a deterministic cover
+        let best = (0..n).filter(|&v| deg[v] > 0).max_by_key(|&v| (deg[v], std::cmp::Reverse(v)));
+        match best {
+            Some(v) => inc[v] = true,
+            None => break,
+        }
+    }
+    (0..n).filter(|&v| inc[v]).collect()
+}
+
 /// The sparsity of the Hessian of the Lagrangian, computed once: per block,
 /// the input pairs with a nonzero second derivative (from the dense weighted
 /// Hessian at two random points with random weights, shared between blocks of
-/// equal structure), mapped to lower-triangle triplets; the duration ×
-/// integrand cross terms; and the terms of the division by the distance
-/// `x_last − x_first` (a dense row and column). Returns rows, columns and the
+/// equal structure) and a vertex cover of those above 1e-12 of the largest
+/// (the columns computed), mapped to lower-triangle triplets; the duration × integrand cross terms; and the terms of the
+/// division by the distance `x_last − x_first` (a dense row and column). Returns rows, columns and the
 /// distance map.
 fn hessian_pattern(
     blocks: &mut [Block],
@@ -1065,7 +1097,7 @@ fn hessian_pattern(
     x_first: usize,
     x_last: usize,
 ) -> (Vec<usize>, Vec<usize>, Vec<(usize, usize, usize)>) {
-    type Pattern = (Vec<usize>, Vec<(usize, usize)>, Vec<(usize, usize)>);
+    type Pattern = (Vec<usize>, Vec<usize>, Vec<(usize, usize)>);
     let mut by_key = std::collections::HashMap::<String, Pattern>::new();
     let mut hrow = Vec::new();
     let mut hcol = Vec::new();
@@ -1083,36 +1115,44 @@ fn hessian_pattern(
     for b in blocks.iter_mut() {
         let Some(key) = b.structure_key() else { continue };
         let nin = b.inputs.len();
-        let (vars, pairs, nzp) = by_key
+        let (vars, cols, nzp) = by_key
             .entry(key)
             .or_insert_with(|| {
                 let all: Vec<usize> = (0..nin).collect();
-                let nc = nin.div_ceil(CHUNK);
-                let allp: Vec<(usize, usize)> = (0..nc).flat_map(|a| (a..nc).map(move |c| (a, c))).collect();
                 let mut nz = vec![false; nin * nin];
+                let mut big = vec![false; nin * nin];
                 for _ in 0..2 {
                     let z = b.sample(rng);
                     let w: Vec<f64> = b.kinds.iter().map(|_| rng.gen_range(0.5..1.5)).collect();
-                    with_f!(&b.f, g => ad2.hessian(g, &z, &w, &all, &allp, &mut h));
+                    with_f!(&b.f, g => ad2.hessian(g, &z, &w, &all, &all, &mut h));
                     let defined = h.iter().all(|v| v.is_finite());
+                    // every nonzero is in the pattern, but the columns
+                    // computed need to cover only the entries above the
+                    // round-off of cancelling terms (the base's horizontal
+                    // position, on which little depends, mixes in at 1e-16);
+                    // the others are left zero
+                    let tiny = 1e-12 * h.iter().fold(1.0f64, |m, v| m.max(v.abs()));
                     for (k, x) in h.iter().enumerate() {
                         if *x != 0.0 || !defined {
                             nz[k] = true;
+                        }
+                        if x.abs() > tiny || !defined {
+                            big[k] = true;
                         }
                     }
                 }
                 let vars: Vec<usize> = (0..nin).filter(|&i| (0..nin).any(|j| nz[i * nin + j])).collect();
                 let mut nzp = Vec::new();
-                let mut pairs = std::collections::BTreeSet::new();
                 for (pi, &i) in vars.iter().enumerate() {
                     for (pj, &j) in vars.iter().enumerate().take(pi + 1) {
                         if nz[i * nin + j] {
                             nzp.push((pi, pj));
-                            pairs.insert((pj / CHUNK, pi / CHUNK));
                         }
                     }
                 }
-                (vars, pairs.into_iter().collect(), nzp)
+                let bigp: Vec<(usize, usize)> = nzp.iter().copied().filter(|&(pi, pj)| big[vars[pi] * nin + vars[pj]]).collect();
+                let cols = vertex_cover(vars.len(), &bigp);
+                (vars, cols, nzp)
             })
             .clone();
         for &(pi, pj) in &nzp {
@@ -1135,7 +1175,7 @@ fn hessian_pattern(
             }
         }
         b.hvars = vars;
-        b.hpairs = pairs;
+        b.hcols = cols;
         for &(r, i) in &b.ijac {
             for &(v, c) in &b.inputs[i] {
                 dense_support.insert(v);
@@ -1169,4 +1209,108 @@ fn lin_block(label: String, inputs: Vec<Vec<(usize, f64)>>, rows: Vec<Vec<(usize
     let n = inputs.len();
     let kinds = vec![kind; rows.len()];
     Block::new(label, F::Lin(LinFn { n, rows }), inputs, kinds, Vec::new())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::ad::Ad2Forward;
+    use crate::optimize::{guess, GaitProblem};
+
+    /// Every block's weighted Hessian from the tape (on its vertex cover of
+    /// columns) against second-order forward dual numbers on every pair, at
+    /// random inputs and weights: the biped (with and without an ankle
+    /// torque), the 3-D trot with the S_H objective, and the amble with the
+    /// reduced dynamics.
+    #[test]
+    fn tape_hessians_match_second_order_forward_duals() {
+        let cases = [
+            (include_str!("../../../examples/biped-walk-20mpm.toml"), false, 2),
+            (include_str!("../../../examples/biped-walk-20mpm.toml"), true, 2),
+            (include_str!("../../../examples/quadruped-trot-stability-demo.toml"), false, 3),
+            (include_str!("../../../examples/quadruped-amble.toml"), false, 8),
+            (include_str!("../../../examples/quadruped-amble.toml"), true, 8),
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (text, flag, intervals) in cases {
+            let mut p = GaitProblem::from_toml(text, "case.toml").unwrap();
+            p.grid.intervals = intervals;
+            p.grid.refine_from.clear();
+            // the biped's ankle torque; the quadruped's reduced dynamics
+            if p.robot.builtin.as_deref() == Some("biped") {
+                p.robot.ankle_torque = flag;
+            } else {
+                p.dynamics.reduced = flag;
+            }
+            let s = Arc::new(Setup::new(&p).unwrap());
+            let fr = guess::uniform(&vec![1.0; s.phases.len()], intervals);
+            let tr = Transcription::new(s.clone(), &fr);
+            let mut rev = Ad2::new(&s.model);
+            let mut fwd = Ad2Forward::new(&s.model);
+            let (mut hr, mut hf) = (Vec::new(), Vec::new());
+            let mut checked = 0;
+            let mut saved = 0;
+            for b in &tr.blocks {
+                if b.hvars.is_empty() {
+                    continue;
+                }
+                let z = b.sample(&mut rng);
+                let w: Vec<f64> = b.kinds.iter().map(|_| rng.gen_range(-1.5..1.5)).collect();
+                with_f!(&b.f, g => rev.hessian(g, &z, &w, &b.hvars, &b.hcols, &mut hr));
+                with_f!(&b.f, g => fwd.hessian(g, &z, &w, &b.hvars, &mut hf));
+                let scale = hf.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for (k, (a, r)) in hr.iter().zip(&hf).enumerate() {
+                    assert!(
+                        (a - r).abs() <= 1e-11 * scale,
+                        "{}: H[{}][{}] tape {a} vs forward {r} (scale {scale})",
+                        b.label,
+                        k / b.hvars.len(),
+                        k % b.hvars.len()
+                    );
+                }
+                checked += 1;
+                saved += b.hvars.len() - b.hcols.len();
+            }
+            assert!(checked > 0);
+            eprintln!("{checked} blocks agree; the vertex covers leave out {saved} columns in all");
+        }
+    }
+}
+
+#[cfg(test)]
+mod determinism {
+    use super::*;
+    use crate::optimize::{guess, GaitProblem};
+
+    /// The Hessian at a point does not depend on what was evaluated before
+    /// it (no value of an earlier tape is read) nor on the number of worker
+    /// threads: bit for bit.
+    #[test]
+    fn hessian_is_a_function_of_its_point_alone() {
+        for text in [include_str!("../../../examples/biped-walk-50mpm.toml"), include_str!("../../../examples/quadruped-trot-demo.toml")] {
+            let mut p = GaitProblem::from_toml(text, "case.toml").unwrap();
+            p.grid.intervals = 6;
+            p.grid.refine_from.clear();
+            let s = Arc::new(Setup::new(&p).unwrap());
+            let tr = Transcription::new(s.clone(), &guess::uniform(&vec![1.0; s.phases.len()], 6));
+            let x1 = guess::heuristic(&tr, &guess::GuessParams { step_length: None, crouch: None });
+            let x2: Vec<f64> = x1.iter().enumerate().map(|(i, v)| v * (1.0 + 0.01 * ((i % 7) as f64 - 3.0))).collect();
+            let lam: Vec<f64> = (0..tr.m()).map(|r| ((r * 37 % 11) as f64 - 5.0) / 3.0).collect();
+            let mut a = vec![0.0; tr.hrow.len()];
+            let mut b = vec![0.0; tr.hrow.len()];
+            let mut c = vec![0.0; tr.hrow.len()];
+            tr.hessian(&x1, 1.0, &lam, &mut a);
+            tr.hessian(&x2, 0.5, &lam, &mut b);
+            tr.hessian(&x1, 1.0, &lam, &mut c);
+            assert!(a.iter().zip(&c).all(|(u, v)| u.to_bits() == v.to_bits()), "the same point after another");
+            assert!(a.iter().zip(&b).any(|(u, v)| u != v));
+            // a fresh transcription, one worker
+            std::env::set_var("STRIDER_HESSIAN_THREADS", "1");
+            let tr1 = Transcription::new(s.clone(), &guess::uniform(&vec![1.0; s.phases.len()], 6));
+            tr1.hessian(&x2, 0.5, &lam, &mut c);
+            tr1.hessian(&x1, 1.0, &lam, &mut c);
+            std::env::remove_var("STRIDER_HESSIAN_THREADS");
+            assert!(a.iter().zip(&c).all(|(u, v)| u.to_bits() == v.to_bits()), "one worker against two");
+        }
+    }
 }
