@@ -1,9 +1,11 @@
 use clap::Parser;
 
 /// Stack of the thread that runs the command (bytes). The optimizer's
-/// second-order dual workspaces (`Model`/`Data` of `Dual<Dual<f64, 8>, 8>`,
-/// 648 bytes a scalar) pass through the stack while they are built and cast;
-/// the main thread's 8 MiB is not enough. The address range is reserved, not
+/// dual-number workspaces (`Model`/`Data` of `Dual<f64, 8>` and of the
+/// Hessian's tape scalar, 72 and 80 bytes a scalar) pass through the stack
+/// while they are built and cast. The size was set for the second-order
+/// duals the Hessian used before (648 bytes a scalar), for which the main
+/// thread's 8 MiB was not enough; it has not been measured again since. The address range is reserved, not
 /// allocated: pages are touched only as deep as the stack really goes.
 const STACK_BYTES: usize = 512 << 20;
 

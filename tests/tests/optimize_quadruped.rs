@@ -218,6 +218,7 @@ fn torque_unit_is_checked_and_scales_the_controls() {
     for unit in ["0.2", "50.0"] {
         let mut p = GaitProblem::from_toml(&EXAMPLES[0].1.replace("torque_unit = 0.2", &format!("torque_unit = {unit}")), "trot").unwrap();
         p.grid.intervals = 6;
+        p.grid.refine_from.clear();
         let tr = transcribe(&p);
         let x = heuristic(&tr, &p);
         let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };

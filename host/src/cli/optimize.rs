@@ -164,6 +164,16 @@ struct Trial {
     same_optimum: bool,
 }
 
+/// The lowest objective of the converged solves (`(converged, objective)`).
+fn best_optimum(solves: &[(bool, f64)]) -> Option<f64> {
+    solves.iter().filter(|(ok, f)| *ok && f.is_finite()).map(|&(_, f)| f).min_by(|a, b| a.total_cmp(b))
+}
+
+/// Whether a solve converged to within 1 % of the objective `target`.
+fn within_one_percent(converged: bool, objective: f64, target: f64) -> bool {
+    converged && (objective - target).abs() <= 0.01 * target.abs()
+}
+
 /// `--perturb N`: the heuristic guess on the first grid, then `n` random
 /// perturbations of it; a trial reaches the same optimum if it converges on
 /// every grid and its objective is within 1 % of the unperturbed solve's.
@@ -192,7 +202,7 @@ fn perturb_study(p: &GaitProblem, n: usize, seed: u64, size: f64, out: &std::pat
             seconds: sol.stages.iter().map(|st| st.seconds).sum(),
             objective: sol.outcome.objective,
             max_violation: last.map(|st| st.max_violation).unwrap_or(f64::NAN),
-            same_optimum: ok && ref_ok && ((sol.outcome.objective - fref).abs() <= 0.01 * fref.abs()),
+            same_optimum: ref_ok && within_one_percent(ok, sol.outcome.objective, fref),
         }
     };
     let r0 = trial(0, &reference);
@@ -223,19 +233,44 @@ fn perturb_study(p: &GaitProblem, n: usize, seed: u64, size: f64, out: &std::pat
         trials.push(t);
     }
     let same = trials.iter().filter(|t| t.same_optimum).count();
-    println!(
-        "{}: {same} of {n} perturbed starts reach the optimum of the heuristic guess ({:.6}) within 1 % (perturbation {size}, seed {seed})",
-        if p.name.is_empty() { "problem" } else { &p.name },
-        fref
-    );
+    let name = if p.name.is_empty() { "problem" } else { &p.name };
+    println!("{name}: {same} of {n} perturbed starts reach the optimum of the heuristic guess ({fref:.6}) within 1 % (perturbation {size}, seed {seed})");
+    // the guess itself may land on a worse local optimum than the
+    // perturbed starts: count against the best one found too
+    let solves: Vec<(bool, f64)> = std::iter::once(&r0).chain(&trials).map(|t| (t.status.converged(), t.objective)).collect();
+    let best = best_optimum(&solves);
+    let reach_best = best.map(|b| trials.iter().filter(|t| within_one_percent(t.status.converged(), t.objective, b)).count());
+    if let (Some(b), Some(k)) = (best, reach_best) {
+        println!(
+            "{name}: {k} of {n} perturbed starts reach the best optimum found ({b:.6}) within 1 %{}",
+            if within_one_percent(ref_ok, fref, b) { ", as does the guess" } else { "; the guess does not" }
+        );
+    }
     let j = serde_json::json!({
         "perturbation": size,
         "seed": seed,
         "reference": r0,
         "trials": trials,
         "same_optimum": same,
+        "best_objective": best,
+        "reach_best": reach_best,
         "count": n,
     });
     std::fs::write(out.join("perturb.json"), serde_json::to_string_pretty(&j)?)?;
     Ok(if ref_ok && same * 10 >= n * 9 { 0 } else { 2 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_best_optimum_is_the_lowest_converged_objective() {
+        let solves = [(true, 0.2584), (true, 0.2342), (false, 0.1), (true, f64::NAN), (true, 0.3313)];
+        assert_eq!(best_optimum(&solves), Some(0.2342));
+        assert_eq!(best_optimum(&[(false, 1.0)]), None);
+        assert!(within_one_percent(true, 0.2360, 0.2342));
+        assert!(!within_one_percent(true, 0.2584, 0.2342));
+        assert!(!within_one_percent(false, 0.2342, 0.2342));
+    }
 }

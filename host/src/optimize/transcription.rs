@@ -874,7 +874,8 @@ impl Transcription {
     /// The Hessian of the Lagrangian `σ ∇²f + Σ_r λ_r ∇²g_r` at `x`, in the
     /// order of the pattern ([`Self::hrow`], [`Self::hcol`], lower triangle),
     /// into `out`. Per block, a weighted Hessian of its function from
-    /// second-order dual numbers on its nonlinear inputs only, mapped through
+    /// forward-over-reverse passes on its nonlinear inputs only
+    /// ([`super::rev`]), 8 columns of its vertex cover per pass, mapped through
     /// the block's linear input map; plus the duration × integrand terms of the
     /// quadrature and the terms of the division by the distance.
     pub fn hessian(&self, x: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
