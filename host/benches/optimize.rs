@@ -46,15 +46,7 @@ fn bench(c: &mut Criterion) {
             black_box(tr.eval(&y, true).jac.len())
         })
     });
-    let lam = vec![0.5; tr.m()];
-    let mut hv = vec![0.0; tr.hrow.len()];
-    let _ = tr.eval(&x, true);
-    c.bench_function("biped walk 100 intervals: exact Hessian of the Lagrangian (jacobian cached)", |b| {
-        b.iter(|| {
-            tr.hessian(&x, 1.0, &lam, &mut hv);
-            black_box(hv[0])
-        })
-    });
+    bench_hessian(c, "biped walk 100 intervals: exact Hessian of the Lagrangian (jacobian cached)", &tr, &x);
     c.bench_function("biped walk 100 intervals: transcription (pattern)", |b| {
         b.iter(|| {
             let s = tr.s.clone();
@@ -64,12 +56,18 @@ fn bench(c: &mut Criterion) {
     let text = include_str!("../../examples/quadruped-trot.toml");
     let p = GaitProblem::from_toml(text, "quadruped-trot.toml").unwrap();
     let (tr, x) = at_guess(&p);
+    bench_hessian(c, "quadruped trot 43 intervals: exact Hessian of the Lagrangian (jacobian cached)", &tr, &x);
+}
+
+/// The Hessian of the Lagrangian of `tr` at `x` (multipliers 0.5, the
+/// Jacobian evaluated and cached first).
+fn bench_hessian(c: &mut Criterion, name: &str, tr: &Transcription, x: &[f64]) {
     let lam = vec![0.5; tr.m()];
     let mut hv = vec![0.0; tr.hrow.len()];
-    let _ = tr.eval(&x, true);
-    c.bench_function("quadruped trot 43 intervals: exact Hessian of the Lagrangian (jacobian cached)", |b| {
+    let _ = tr.eval(x, true);
+    c.bench_function(name, |b| {
         b.iter(|| {
-            tr.hessian(&x, 1.0, &lam, &mut hv);
+            tr.hessian(x, 1.0, &lam, &mut hv);
             black_box(hv[0])
         })
     });

@@ -110,12 +110,13 @@ pub struct Ad2 {
     zr: Vec<Rev>,
     outr: Vec<Rev>,
     adj: Vec<D8>,
+    col: Vec<bool>,
 }
 
 impl Ad2 {
     /// A workspace for `model`.
     pub fn new(model: &Model<f64, NB, NV>) -> Self {
-        Ad2 { h: Ws::new(model), zr: Vec::new(), outr: Vec::new(), adj: Vec::new() }
+        Ad2 { h: Ws::new(model), zr: Vec::new(), outr: Vec::new(), adj: Vec::new(), col: Vec::new() }
     }
 
     /// The weighted Hessian `H = Σ_r w_r ∇²f_r(z)` on the inputs `vars`
@@ -129,7 +130,9 @@ impl Ad2 {
         let na = vars.len();
         h.clear();
         h.resize(na * na, 0.0);
-        let mut col = vec![false; na];
+        let col = &mut self.col;
+        col.clear();
+        col.resize(na, false);
         for &pc in cols {
             col[pc] = true;
         }
