@@ -267,6 +267,16 @@ impl NlpSolver for Ipopt {
             // iteration and threw the 20 → 100 interval refinement off
             let mu = if opt.warm { "monotone" } else { "adaptive" };
             AddIpoptStrOption(p, cs("mu_strategy").into_raw(), cs(mu).into_raw());
+            // δ_c = 1e-8·μ^¼ on the constraint block of every KKT system, not
+            // only when MUMPS reports it singular. The equality Jacobian has
+            // full rank (smallest normalized singular value 5e-5 at the
+            // 100-interval walk), but its rows and columns differ in scale by
+            // orders of magnitude. Without it, MUMPS reported a wrong inertia
+            // near the optimum, δ_w climbed to 1e16 and restoration failed at
+            // a feasible point (every 100-interval biped walk but 12 m/min);
+            // with it they converge in 16–34 iterations (BENCHMARKS.md,
+            // sixteenth session). `--option perturb_always_cd=no` undoes it.
+            AddIpoptStrOption(p, cs("perturb_always_cd").into_raw(), cs("yes").into_raw());
             AddIpoptNumOption(p, cs("tol").into_raw(), opt.tol);
             AddIpoptNumOption(p, cs("constr_viol_tol").into_raw(), opt.constr_tol);
             // the limit is the wall clock (the intermediate callback); CPU
