@@ -118,8 +118,8 @@ fn a_fallen_robot_completes_no_further_cycles() {
 }
 
 /// The shipped solution of the paper's 44-point trot
-/// (`examples/quadruped-trot-solution.json`, IPOPT by continuation from the
-/// demo grid) solves `examples/quadruped-trot.toml`: every constraint and
+/// (`examples/quadruped-trot-solution.json`, IPOPT from the heuristic guess
+/// by continuation over 10, 20 and 43 intervals) solves `examples/quadruped-trot.toml`: every constraint and
 /// bound to 1e-6 on its 43 intervals, at the problem's speed, with the
 /// paper's NLP size of Strider's transcription (BENCHMARKS "Quadruped").
 #[test]
@@ -132,7 +132,7 @@ fn shipped_44_point_trot_solves_its_problem() {
     assert!(viol < 1e-6, "max violation {viol:e} at {:?}", row.map(|r| sol.tr.row_name(r)));
     let r = sol.report("44-point trot");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
-    assert!((r.energy_per_meter - 0.1089).abs() < 1e-3, "{}", r.energy_per_meter);
+    assert!((r.energy_per_meter - 0.0805).abs() < 1e-3, "{}", r.energy_per_meter);
 }
 
 /// The whole demo (the README's first command) with a 1 s budget for the

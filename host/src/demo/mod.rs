@@ -31,7 +31,7 @@
 //! continuation of `examples/quadruped-trot-demo.toml` (10, then 20 intervals)
 //! takes minutes with the exact Hessian, not the demo's few tens of seconds.
 //! (The paper's 44 grid points, `examples/quadruped-trot.toml`, converge
-//! from the guess by the continuation 10 → 20 → 43 intervals, in about 5
+//! from the guess by the continuation 10 → 20 → 43 intervals, in about 4
 //! minutes with IPOPT; the demo uses the 21-point grid.)
 //! `--start guess` runs that cold solve with any backend (and `--write-solution`
 //! refreshes the shipped file from it).
