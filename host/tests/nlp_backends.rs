@@ -124,3 +124,22 @@ fn ripopt_solves_hs071() {
 fn ipopt_solves_hs071() {
     check(&strider_host::optimize::ipopt::Ipopt);
 }
+
+/// Sequential MUMPS (Debian's IPOPT links `libmumps_seq`) keeps global state:
+/// two IPOPT solves at once in one process aborted it ("PB allocation in
+/// DMUMPS_LOAD_INIT", `strider sweep --backend ipopt` with two chains). The
+/// backend takes a process-wide lock around each solve; here four threads
+/// solve HS071 ten times each at once.
+#[cfg(feature = "ipopt")]
+#[test]
+fn ipopt_solves_on_several_threads_at_once() {
+    std::thread::scope(|sc| {
+        for _ in 0..4 {
+            sc.spawn(|| {
+                for _ in 0..10 {
+                    check(&strider_host::optimize::ipopt::Ipopt);
+                }
+            });
+        }
+    });
+}

@@ -1,7 +1,8 @@
 //! `strider sweep PROBLEM.toml --speeds 0.2,0.33,… --out DIR`: a family of
 //! problems that differ in speed, each warm-started from its neighbour's
 //! solution, solved in parallel chains (one per core), with one table
-//! (`sweep.json`, `sweep.csv`) and the fits of step length and energy per metre.
+//! (`sweep.json`, `sweep.csv`), the fits of step length and energy per metre,
+//! and their plots (`step_length.svg`/`.png`, `energy.svg`/`.png`).
 
 use std::path::PathBuf;
 
@@ -85,6 +86,39 @@ pub fn hyperbolic_fit(v: &[f64], e: &[f64]) -> (f64, f64, f64) {
     let ss_res: f64 = v.iter().zip(e).map(|(vi, ei)| (ei - a / vi - b * vi).powi(2)).sum();
     let ss_tot: f64 = e.iter().map(|ei| (ei - me).powi(2)).sum();
     (a, b, 1.0 - ss_res / ss_tot)
+}
+
+/// The fits of a sweep's converged rows: step length `a + b·v` and energy
+/// per metre `a/v + b·v`, each `(a, b, r²)`; `None` below three rows.
+pub type Fits = ((f64, f64, f64), (f64, f64, f64));
+
+/// The fits of `rows` (converged ones only, at least three).
+pub fn fits(rows: &[&SweepRow]) -> Option<Fits> {
+    if rows.len() < 3 {
+        return None;
+    }
+    let v: Vec<f64> = rows.iter().map(|r| r.speed_mps).collect();
+    let step = linear_fit(&v, &rows.iter().map(|r| r.step_length_m).collect::<Vec<_>>());
+    let energy = hyperbolic_fit(&v, &rows.iter().map(|r| r.energy_per_meter).collect::<Vec<_>>());
+    Some((step, energy))
+}
+
+/// The plots of a sweep into `dir` (Fig. 2 and the energy relation):
+/// `step_length.svg`/`.png`, the optimal step length against speed with its
+/// line, and `energy.svg`/`.png`, the Joule loss per metre with its
+/// `a/v + b·v` curve. Speeds in m/s, step lengths in m, energy in J/m.
+pub fn plot_fits(dir: &std::path::Path, rows: &[&SweepRow], f: &Fits) -> Result<(), Box<dyn std::error::Error>> {
+    let (lo, hi) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.speed_mps), b.max(r.speed_mps)));
+    let pad = 0.05 * (hi - lo).max(1e-3);
+    let (x0, x1) = ((lo - pad).max(1e-3), hi + pad);
+    let curve = |g: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> { (0..=100).map(|k| x0 + (x1 - x0) * k as f64 / 100.0).map(|v| (v, g(v))).collect() };
+    let ((a0, b0, r2), (ah, bh, r2h)) = *f;
+    let steps = [("optimal step length".to_string(), rows.iter().map(|r| (r.speed_mps, r.step_length_m)).collect())];
+    let line = [(format!("{a0:.3} m + {b0:.3} s · v (r² = {r2:.3})"), curve(&|v| a0 + b0 * v))];
+    optimize::output::points_chart(dir, "step_length", "step length against speed (Fig. 2)", "v (m/s)", "step length (m)", (x0, x1), &steps, &line)?;
+    let energy = [("Joule loss per metre J_e1".to_string(), rows.iter().map(|r| (r.speed_mps, r.energy_per_meter)).collect())];
+    let hyper = [(format!("{ah:.3} / v + {bh:.3} · v (r² = {r2h:.3})"), curve(&|v| ah / v + bh * v))];
+    optimize::output::points_chart(dir, "energy", "energy per metre against speed", "v (m/s)", "J/m", (x0, x1), &energy, &hyper)
 }
 
 /// Solve `base` at each speed; chains of neighbouring speeds run in parallel,
@@ -174,15 +208,14 @@ pub fn run(a: SweepArgs) -> anyhow::Result<i32> {
         ));
     }
     std::fs::write(a.out.join("sweep.csv"), csv)?;
-    let v: Vec<f64> = ok.iter().map(|r| r.speed_mps).collect();
-    let fits = if ok.len() >= 3 {
-        let (a0, b0, r2) = linear_fit(&v, &ok.iter().map(|r| r.step_length_m).collect::<Vec<_>>());
-        let (ah, bh, r2h) = hyperbolic_fit(&v, &ok.iter().map(|r| r.energy_per_meter).collect::<Vec<_>>());
-        println!("step length = {a0:.4} + {b0:.4} v  (r² = {r2:.4})");
-        println!("energy per metre = {ah:.4} / v + {bh:.4} v  (r² = {r2h:.4})");
-        serde_json::json!({"step_length": {"intercept": a0, "slope": b0, "r2": r2}, "energy_per_meter": {"a_over_v": ah, "b_times_v": bh, "r2": r2h}})
-    } else {
-        serde_json::Value::Null
+    let fits = match fits(&ok) {
+        Some(f @ ((a0, b0, r2), (ah, bh, r2h))) => {
+            println!("step length = {a0:.4} + {b0:.4} v  (r² = {r2:.4})");
+            println!("energy per metre = {ah:.4} / v + {bh:.4} v  (r² = {r2h:.4})");
+            plot_fits(&a.out, &ok, &f).map_err(|e| anyhow::anyhow!("plotting the sweep's fits: {e}"))?;
+            serde_json::json!({"step_length": {"intercept": a0, "slope": b0, "r2": r2}, "energy_per_meter": {"a_over_v": ah, "b_times_v": bh, "r2": r2h}})
+        }
+        None => serde_json::Value::Null,
     };
     std::fs::write(a.out.join("sweep.json"), serde_json::to_string_pretty(&serde_json::json!({"rows": rows, "fits": fits}))?)?;
     for r in &rows {
@@ -192,4 +225,38 @@ pub fn run(a: SweepArgs) -> anyhow::Result<i32> {
         );
     }
     Ok(if ok.len() == rows.len() && rows.len() == a.speeds.len() { 0 } else { 2 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(v: f64, d: f64, e: f64) -> SweepRow {
+        SweepRow { speed_mps: v, status: "optimal".into(), step_length_m: d, period_s: d / v, energy_per_meter: e, hip_amplitude_m: 0.0, iterations: 1, solve_seconds: 0.0 }
+    }
+
+    /// The fits recover exact data (d = 0.1 + 0.3 v, E = 0.2/v + 5 v) and
+    /// the plots are written, with the fits in their legends.
+    #[test]
+    fn fits_and_plots_of_a_sweep() {
+        let rows: Vec<SweepRow> = [0.2, 0.35, 0.5, 0.65, 0.8].iter().map(|&v| row(v, 0.1 + 0.3 * v, 0.2 / v + 5.0 * v)).collect();
+        let ok: Vec<&SweepRow> = rows.iter().collect();
+        assert!(fits(&ok[..2]).is_none());
+        let f = fits(&ok).expect("five rows");
+        let ((a0, b0, r2), (ah, bh, r2h)) = f;
+        for (got, want) in [(a0, 0.1), (b0, 0.3), (r2, 1.0), (ah, 0.2), (bh, 5.0), (r2h, 1.0)] {
+            assert!((got - want).abs() < 1e-9, "{got} against {want}");
+        }
+        let dir = std::env::temp_dir().join(format!("strider-sweep-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        plot_fits(&dir, &ok, &f).unwrap();
+        if crate::optimize::output::font_ready() {
+            for file in ["step_length.svg", "step_length.png", "energy.svg", "energy.png"] {
+                assert!(dir.join(file).metadata().map(|m| m.len() > 1000).unwrap_or(false), "{file}");
+            }
+            let svg = std::fs::read_to_string(dir.join("energy.svg")).unwrap();
+            assert!(svg.contains("0.200 / v + 5.000 · v"), "the fit is not in the legend");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -210,6 +210,13 @@ extern "C" fn eval_h(
 /// Lagrangian or the limited-memory approximation.
 pub struct Ipopt;
 
+/// One IPOPT solve at a time in a process. Debian's IPOPT factors with
+/// sequential MUMPS (`libmumps_seq` and its MPI stub), which keeps global
+/// state: two solves at once (`strider sweep` with two chains) aborted the
+/// process in `DMUMPS_LOAD_INIT` or crashed it. Chains on other threads wait
+/// for the lock; the Hessian inside a solve still runs on every core.
+static SOLVE_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn cs(s: &str) -> CString {
     CString::new(s).unwrap_or_default()
 }
@@ -227,6 +234,9 @@ impl NlpSolver for Ipopt {
         let nnz = nlp.jac_pattern().0.len();
         let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
         let nnz_h = if exact { nlp.hess_pattern().0.len() } else { 0 };
+        // held until the problem is freed; a poisoned lock (a panic in an
+        // earlier solve's callback) guards no data, so it is taken anyway
+        let _one_at_a_time = SOLVE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         let t0 = Instant::now();
         // SAFETY: the arrays live through the call; IPOPT copies them.
         let p = unsafe {

@@ -398,50 +398,85 @@ pub type Series = [(String, Vec<(f64, f64)>)];
 /// A line chart of `ser` over `0..x1` as `dir/file.svg` and `dir/file.png`
 /// (nothing when the machine has no font for the labels).
 pub fn line_chart(dir: &std::path::Path, file: &str, title: &str, xlabel: &str, ylabel: &str, x1: f64, ser: &Series) -> Result<(), Box<dyn std::error::Error>> {
+    points_chart(dir, file, title, xlabel, ylabel, (0.0, x1), &[], ser)
+}
+
+/// Measured points `(name, [(x, y)])` as markers and fitted curves as
+/// lines, over `x0..x1`, as `dir/file.svg` and `dir/file.png` (nothing when
+/// the machine has no font for the labels).
+#[allow(clippy::too_many_arguments)]
+pub fn points_chart(
+    dir: &std::path::Path,
+    file: &str,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    x: (f64, f64),
+    points: &Series,
+    curves: &Series,
+) -> Result<(), Box<dyn std::error::Error>> {
     use plotters::prelude::*;
     if !font_ready() {
         return Ok(());
     }
+    let axes = Axes { title, xlabel, ylabel, x };
     let svg = dir.join(format!("{file}.svg"));
-    chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), title, xlabel, ylabel, x1, ser)?;
+    chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), &axes, curves, points)?;
     let png = dir.join(format!("{file}.png"));
-    chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), title, xlabel, ylabel, x1, ser)?;
+    chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), &axes, curves, points)?;
     Ok(())
+}
+
+/// The caption, axis labels and x range of a chart.
+struct Axes<'a> {
+    title: &'a str,
+    xlabel: &'a str,
+    ylabel: &'a str,
+    x: (f64, f64),
 }
 
 fn chart<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    t1: f64,
-    ser: &Series,
+    axes: &Axes<'_>,
+    lines: &Series,
+    points: &Series,
 ) -> Result<(), Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
     use plotters::prelude::*;
     root.fill(&WHITE)?;
-    let (lo, hi) = ser
+    let (lo, hi) = lines
         .iter()
+        .chain(points)
         .flat_map(|(_, v)| v.iter().map(|p| p.1))
+        .filter(|y| y.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     let pad = ((hi - lo) * 0.1).max(1e-3);
     let mut ch = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+        .caption(axes.title, ("sans-serif", 20))
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(55)
-        .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
-    ch.configure_mesh().x_desc(xlabel).y_desc(ylabel).draw()?;
-    for (i, (name, v)) in ser.iter().enumerate() {
+        .build_cartesian_2d(axes.x.0..axes.x.1, (lo - pad)..(hi + pad))?;
+    ch.configure_mesh().x_desc(axes.xlabel).y_desc(axes.ylabel).draw()?;
+    for (i, (name, v)) in lines.iter().enumerate() {
         let c = Palette99::pick(i).to_rgba();
         ch.draw_series(LineSeries::new(v.iter().copied(), c.stroke_width(2)))?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], c));
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    for (i, (name, v)) in points.iter().enumerate() {
+        let c = Palette99::pick(lines.len() + i).to_rgba();
+        ch.draw_series(v.iter().map(|&p| Circle::new(p, 5, c.filled())))?
+            .label(name.clone())
+            .legend(move |(x, y)| Circle::new((x + 7, y), 5, c.filled()));
+    }
+    // measured points over a fit: the legend in the corner the points
+    // of a rising relation leave free
+    let at = if points.is_empty() { SeriesLabelPosition::MiddleRight } else { SeriesLabelPosition::UpperLeft };
+    ch.configure_series_labels().position(at).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
 }
