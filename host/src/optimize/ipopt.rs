@@ -283,9 +283,10 @@ impl NlpSolver for Ipopt {
             // 100-interval walk), but its rows and columns differ in scale by
             // orders of magnitude. Without it, MUMPS reported a wrong inertia
             // near the optimum, δ_w climbed to 1e16 and restoration failed at
-            // a feasible point (every 100-interval biped walk but 12 m/min);
-            // with it they converge in 16–34 iterations (BENCHMARKS.md,
-            // sixteenth session). `--option perturb_always_cd=no` undoes it.
+            // a feasible point (the 100-interval biped walks at 20, 30 and
+            // 40 m/min); with it all five converge in 16–34 iterations on
+            // the fine grid (BENCHMARKS.md, sixteenth session).
+            // `--option perturb_always_cd=no` undoes it.
             AddIpoptStrOption(p, cs("perturb_always_cd").into_raw(), cs("yes").into_raw());
             AddIpoptNumOption(p, cs("tol").into_raw(), opt.tol);
             AddIpoptNumOption(p, cs("constr_viol_tol").into_raw(), opt.constr_tol);
