@@ -10,6 +10,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::solver_args::SolverOverrides;
+use crate::optimize::output::{points_chart, Axes};
 use crate::optimize::{self, GaitProblem, Start};
 
 /// Arguments of `strider sweep`.
@@ -115,10 +116,11 @@ pub fn plot_fits(dir: &std::path::Path, rows: &[&SweepRow], f: &Fits) -> Result<
     let ((a0, b0, r2), (ah, bh, r2h)) = *f;
     let steps = [("optimal step length".to_string(), rows.iter().map(|r| (r.speed_mps, r.step_length_m)).collect())];
     let line = [(format!("{a0:.3} m + {b0:.3} s · v (r² = {r2:.3})"), curve(&|v| a0 + b0 * v))];
-    optimize::output::points_chart(dir, "step_length", "step length against speed (Fig. 2)", "v (m/s)", "step length (m)", (x0, x1), &steps, &line)?;
+    let axes = |title, ylabel| Axes { title, xlabel: "v (m/s)", ylabel, x: (x0, x1) };
+    points_chart(dir, "step_length", &axes("step length against speed (Fig. 2)", "step length (m)"), &steps, &line)?;
     let energy = [("Joule loss per metre J_e1".to_string(), rows.iter().map(|r| (r.speed_mps, r.energy_per_meter)).collect())];
     let hyper = [(format!("{ah:.3} / v + {bh:.3} · v (r² = {r2h:.3})"), curve(&|v| ah / v + bh * v))];
-    optimize::output::points_chart(dir, "energy", "energy per metre against speed", "v (m/s)", "J/m", (x0, x1), &energy, &hyper)
+    points_chart(dir, "energy", &axes("energy per metre against speed", "J/m"), &energy, &hyper)
 }
 
 /// Solve `base` at each speed; chains of neighbouring speeds run in parallel,

@@ -398,41 +398,34 @@ pub type Series = [(String, Vec<(f64, f64)>)];
 /// A line chart of `ser` over `0..x1` as `dir/file.svg` and `dir/file.png`
 /// (nothing when the machine has no font for the labels).
 pub fn line_chart(dir: &std::path::Path, file: &str, title: &str, xlabel: &str, ylabel: &str, x1: f64, ser: &Series) -> Result<(), Box<dyn std::error::Error>> {
-    points_chart(dir, file, title, xlabel, ylabel, (0.0, x1), &[], ser)
+    points_chart(dir, file, &Axes { title, xlabel, ylabel, x: (0.0, x1) }, &[], ser)
+}
+
+/// The caption, axis labels and x range of a chart.
+pub struct Axes<'a> {
+    /// The caption.
+    pub title: &'a str,
+    /// The x axis' label, with its unit.
+    pub xlabel: &'a str,
+    /// The y axis' label, with its unit.
+    pub ylabel: &'a str,
+    /// The x range shown, `(x0, x1)`.
+    pub x: (f64, f64),
 }
 
 /// Measured points `(name, [(x, y)])` as markers and fitted curves as
-/// lines, over `x0..x1`, as `dir/file.svg` and `dir/file.png` (nothing when
-/// the machine has no font for the labels).
-#[allow(clippy::too_many_arguments)]
-pub fn points_chart(
-    dir: &std::path::Path,
-    file: &str,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    x: (f64, f64),
-    points: &Series,
-    curves: &Series,
-) -> Result<(), Box<dyn std::error::Error>> {
+/// lines, on `axes`, as `dir/file.svg` and `dir/file.png` (nothing when the
+/// machine has no font for the labels).
+pub fn points_chart(dir: &std::path::Path, file: &str, axes: &Axes<'_>, points: &Series, curves: &Series) -> Result<(), Box<dyn std::error::Error>> {
     use plotters::prelude::*;
     if !font_ready() {
         return Ok(());
     }
-    let axes = Axes { title, xlabel, ylabel, x };
     let svg = dir.join(format!("{file}.svg"));
-    chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), &axes, curves, points)?;
+    chart(SVGBackend::new(&svg, (800, 450)).into_drawing_area(), axes, curves, points)?;
     let png = dir.join(format!("{file}.png"));
-    chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), &axes, curves, points)?;
+    chart(BitMapBackend::new(&png, (800, 450)).into_drawing_area(), axes, curves, points)?;
     Ok(())
-}
-
-/// The caption, axis labels and x range of a chart.
-struct Axes<'a> {
-    title: &'a str,
-    xlabel: &'a str,
-    ylabel: &'a str,
-    x: (f64, f64),
 }
 
 fn chart<DB: plotters::prelude::DrawingBackend>(
