@@ -4,6 +4,7 @@
 //! The IPOPT backend is tested with `--features ipopt`.
 
 use strider_host::optimize::{NlpSolver, SolveOptions, SparseNlp};
+use strider_host::optimize::solver::Multipliers;
 
 struct Hs071 {
     lo: Vec<f64>,
@@ -114,9 +115,56 @@ fn check(solver: &dyn NlpSolver) {
     assert!(iters[0] <= 15, "{}: exact Hessian took {} iterations", solver.name(), iters[0]);
 }
 
+/// The multipliers a backend returns satisfy `∇f + J_gᵀ λ − z_L + z_U = 0` at
+/// its solution (the convention a warm start hands back to it), and a warm
+/// start from the solution with them converges at once.
+fn check_warm_start(solver: &dyn NlpSolver) {
+    let nlp = Hs071::new();
+    let opt = SolveOptions { max_iter: 500, max_seconds: 30.0, tol: 1e-9, ..SolveOptions::default() };
+    let cold = solver.solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &opt);
+    assert!(cold.status.converged(), "{}: {:?}", solver.name(), cold.status);
+    let mu: Multipliers = cold.multipliers.clone().expect("the backend returns multipliers");
+    assert!(mu.fits(4, 2), "{mu:?}");
+    let (mut grad, mut jac) = ([0.0; 4], [0.0; 8]);
+    nlp.grad(&cold.x, &mut grad);
+    nlp.jac(&cold.x, &mut jac);
+    let (rows, cols) = nlp.jac_pattern();
+    let mut r: Vec<f64> = (0..4).map(|i| grad[i] - mu.z_l[i] + mu.z_u[i]).collect();
+    for ((&i, &j), v) in rows.iter().zip(cols).zip(jac) {
+        r[j] += v * mu.g[i];
+    }
+    let worst = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    assert!(worst < 1e-6, "{}: stationarity residual {r:?} with {mu:?}", solver.name());
+    // x₁ = 1 sits on its lower bound with a positive multiplier
+    assert!(mu.z_l[0] > 0.1, "{}: z_L {:?}", solver.name(), mu.z_l);
+    let primal = solver.solve(&nlp, &cold.x, &SolveOptions { warm: true, ..opt.clone() });
+    let warm = solver.solve(&nlp, &cold.x, &SolveOptions { warm: true, multipliers: Some(mu), ..opt.clone() });
+    println!(
+        "{}: cold {} iterations; warm {} without the multipliers, {} with them",
+        solver.name(),
+        cold.iterations,
+        primal.iterations,
+        warm.iterations
+    );
+    assert!(warm.status.converged(), "{}: {:?} {}", solver.name(), warm.status, warm.detail);
+    assert!((warm.objective - 17.014_017_3).abs() < 1e-6, "{}: f = {}", solver.name(), warm.objective);
+    assert!(warm.iterations <= 3, "{}: the warm start took {} iterations (cold {})", solver.name(), warm.iterations, cold.iterations);
+}
+
 #[test]
 fn ripopt_solves_hs071() {
     check(&strider_host::optimize::solver::Ripopt);
+}
+
+#[test]
+fn ripopt_warm_starts_with_multipliers() {
+    check_warm_start(&strider_host::optimize::solver::Ripopt);
+}
+
+#[cfg(feature = "ipopt")]
+#[test]
+fn ipopt_warm_starts_with_multipliers() {
+    check_warm_start(&strider_host::optimize::ipopt::Ipopt);
 }
 
 #[cfg(feature = "ipopt")]

@@ -37,4 +37,30 @@ fn the_40_mpm_walk_converges_at_100_intervals() {
     let fine = sol.stages.last().expect("two stages");
     assert_eq!(fine.intervals, 100);
     assert!(fine.iterations < 60, "{} iterations on the fine grid", fine.iterations);
+
+    // resumed from its own solution, the solve starts at the primal-dual
+    // point it ended at. Measured: 1 or 2 iterations in 23 of 25 resumes, 8
+    // and 29 in the other two (the start is 1e-9 from the bounds, and runs
+    // of the same binary differ in round-off); 14–23 without the multipliers.
+    // The chain took 112.
+    assert!(sol.outcome.multipliers.is_some(), "IPOPT returns the multipliers");
+    let mut p = GaitProblem::from_toml(include_str!("../../examples/biped-walk-40mpm.toml"), "biped-walk-40mpm.toml").unwrap();
+    p.grid.intervals = 100;
+    p.solver.backend = "ipopt".into();
+    p.solver.hessian = "exact".into();
+    // in this process, and through its `solution.json` (the `--warm` file)
+    let file = strider_host::demo::ShippedSolution::of(&sol, "test".into(), "40");
+    let text = serde_json::to_string(&file).unwrap();
+    let back: strider_host::demo::ShippedSolution = serde_json::from_str(&text).unwrap();
+    let back = back.solution(&p).unwrap();
+    let (a, b) = (back.outcome.multipliers.clone().expect("the file keeps them"), sol.outcome.multipliers.clone().unwrap_or_default());
+    let worst = a.g.iter().chain(&a.z_l).chain(&a.z_u).zip(b.g.iter().chain(&b.z_l).chain(&b.z_u)).fold(0.0f64, |w, (u, v)| w.max((u - v).abs() / (1.0 + v.abs())));
+    assert!(a.fits(b.z_l.len(), b.g.len()) && worst < 1e-14, "the file's multipliers differ by {worst:e} (JSON round-off)");
+    for (what, from) in [("in process", &sol), ("from the file", &back)] {
+        let again = optimize::solve(&p, Start::Warm(from), &mut |l| eprintln!("{l}")).expect("solves");
+        assert_eq!(again.outcome.status, Status::Optimal, "{what}: {}", again.outcome.detail);
+        let chain: usize = sol.stages.iter().map(|s| s.iterations).sum();
+        assert!(again.outcome.iterations < chain / 3, "{what}: the resumed solve took {} iterations, the chain {chain}", again.outcome.iterations);
+        assert!((again.outcome.objective - sol.outcome.objective).abs() < 1e-4 * sol.outcome.objective.abs(), "{what}");
+    }
 }

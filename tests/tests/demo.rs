@@ -15,7 +15,7 @@ fn guess_solution() -> Solution {
     let s = Arc::new(Setup::new(&p).unwrap());
     let tr = Transcription::new(s, &guess::uniform(&[1.0], p.grid.intervals));
     let x = guess::heuristic(&tr, &guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch });
-    let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
+    let outcome = SolveOutcome::given(Status::Limit, x.clone(), "guess");
     Solution::at(tr, x, outcome)
 }
 
@@ -84,7 +84,7 @@ fn shipped_solution_solves_the_shipped_problem() {
     assert_eq!(tr.phases.iter().map(|pv| pv.n).sum::<usize>(), p.grid.intervals);
     let (viol, row) = tr.max_violation(&sh.x);
     assert!(viol < 1e-6, "max violation {viol:e} at {:?}", row.map(|r| tr.row_name(r)));
-    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
+    let outcome = SolveOutcome::given(Status::Optimal, sh.x.clone(), "shipped");
     let sol = Solution::at(tr, sh.x.clone(), outcome);
     let r = sol.report("shipped");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);

@@ -137,6 +137,7 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         board: Some(PathBuf::from("/nonexistent/strider-board")),
         plant: PlantKind::default(),
         armature: 0.0,
+        urdf: None,
         json: true,
     };
     let soft = EmulateArgs { knee_gains: Some(strider_firmware::control::config::DELAY_TOLERANT_KNEE), ..args(LawArg::Ct, pil::BOARD_KD, false) };
@@ -182,6 +183,7 @@ fn pil_cli_runs_one_cycle() {
         board: Some(elf),
         plant: PlantKind::default(),
         armature: 0.0,
+        urdf: None,
         json: false,
     };
     let code = cli(a);

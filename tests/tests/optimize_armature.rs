@@ -38,7 +38,7 @@ fn the_armature_trot_solves_its_problem_and_not_the_rigid_one() {
     let (rigid, rigid_row, _) = violation(TROT_TOML, &sh);
     eprintln!("armature trot: violation {viol:.2e} on its problem, {rigid:.2e} on the rigid one (at {rigid_row})");
     assert!(rigid > 1e-4, "the rigid problem's violation {rigid:e} at {rigid_row}");
-    let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
+    let outcome = SolveOutcome::given(Status::Optimal, sh.x.clone(), "shipped");
     let r = Solution::at(tr, sh.x.clone(), outcome).report("shipped");
     assert!((r.speed_mps - 0.15).abs() < 1e-6, "{}", r.speed_mps);
     assert!(r.energy_per_meter > 0.0 && r.energy_per_meter.is_finite(), "{}", r.energy_per_meter);
@@ -50,7 +50,7 @@ fn the_weighted_armature_trot_has_the_higher_min_s_h() {
         let sh: ShippedSolution = serde_json::from_str(solution).unwrap();
         let (viol, row, tr) = violation(problem, &sh);
         assert!(viol < 1e-6, "max violation {viol:e} at {row}");
-        let outcome = SolveOutcome { status: Status::Optimal, x: sh.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "shipped".into() };
+        let outcome = SolveOutcome::given(Status::Optimal, sh.x.clone(), "shipped");
         Solution::at(tr, sh.x.clone(), outcome).report("shipped")
     };
     let energy = report(ARMATURE_TOML, ARMATURE_SOLUTION);

@@ -64,7 +64,7 @@ fn guess_report_and_gait_table() {
     for (i, xi) in x.iter().enumerate() {
         assert!(*xi >= tr.xl[i] - 1e-12 && *xi <= tr.xu[i] + 1e-12, "guess outside the bounds at {i}");
     }
-    let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
+    let outcome = SolveOutcome::given(Status::Limit, x.clone(), "guess");
     let sol = Solution::at(tr, x, outcome);
     let r = sol.report("guess");
     let v = serde_json::to_value(&r).unwrap();

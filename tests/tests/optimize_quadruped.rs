@@ -101,7 +101,7 @@ fn quadruped_gait_table_is_accepted_by_the_firmware_link() {
     let p = GaitProblem::from_toml(EXAMPLES[0].1, "trot").unwrap();
     let tr = transcribe(&p);
     let x = heuristic(&tr, &p);
-    let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
+    let outcome = SolveOutcome::given(Status::Limit, x.clone(), "guess");
     let sol = Solution::at(tr, x, outcome);
     let table = sol.gait_table();
     assert_eq!(table.model_hash, fq::QUADRUPED.hash());
@@ -221,7 +221,7 @@ fn torque_unit_is_checked_and_scales_the_controls() {
         p.grid.refine_from.clear();
         let tr = transcribe(&p);
         let x = heuristic(&tr, &p);
-        let outcome = SolveOutcome { status: Status::Limit, x: x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: "guess".into() };
+        let outcome = SolveOutcome::given(Status::Limit, x.clone(), "guess");
         let sol = Solution::at(tr, x, outcome);
         torques.push(sol.trajectory(false)[2].u.clone());
     }

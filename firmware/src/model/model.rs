@@ -327,6 +327,26 @@ impl<T: Real, const NB: usize, const NV: usize> Model<T, NB, NV> {
         self.armature().iter().any(|a| *a != T::zero())
     }
 
+    /// The same model with another scalar type (values through `f64`) and
+    /// other capacities `NB2` bodies, `NV2` dofs; an error if it does not
+    /// fit (the host's models have larger capacities than a controller of
+    /// one robot needs).
+    pub fn cast_into<U: Real, const NB2: usize, const NV2: usize>(&self) -> Result<Model<U, NB2, NV2>, ModelError> {
+        if self.nv > NV2 {
+            return Err(ModelError::TooManyDofs);
+        }
+        let wide: Model<U, NB, NV> = self.cast();
+        let mut bodies = Vec::new();
+        for b in wide.bodies {
+            bodies.push(b).map_err(|_| ModelError::TooManyBodies)?;
+        }
+        let mut armature = [U::zero(); NV2];
+        for (o, a) in armature.iter_mut().zip(wide.armature.iter()) {
+            *o = *a;
+        }
+        Ok(Model { bodies, frames: wide.frames, gravity: wide.gravity, name: wide.name, armature, nq: wide.nq, nv: wide.nv })
+    }
+
     /// The same model with another scalar type (values through `f64`).
     pub fn cast<U: Real>(&self) -> Model<U, NB, NV> {
         let mut bodies = Vec::new();

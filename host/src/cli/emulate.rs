@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use strider_firmware::control::Law;
 
 use crate::emulate::pil::{self, PilOptions};
-use crate::emulate::{run as emulate, EmulateOptions, EmulateReport, InstructionStats, PlantKind};
+use crate::emulate::{run as emulate, EmuRobot, EmulateOptions, EmulateReport, InstructionStats, PlantKind};
 use crate::gait::GaitTable;
 
 /// The torque law.
@@ -88,6 +88,12 @@ pub struct EmulateArgs {
     /// in the controller's model; the table is used as it is.
     #[arg(long, value_name = "KG_M2", default_value_t = 0.0)]
     pub armature: f64,
+    /// Emulate this URDF quadruped (12 joints, a free-flyer base) instead of
+    /// the built-in one, its feet the table's foot frames: software in the
+    /// loop only, e.g. `--urdf ../shared/reference/urdf/solo12.urdf` for a
+    /// table of `examples/solo12-trot.toml`.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -139,6 +145,10 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
         knee_gains: a.knee_gains,
         plant: a.plant,
         armature: a.armature,
+        robot: match &a.urdf {
+            Some(path) => EmuRobot::Urdf { path: path.clone(), feet: table.feet.clone() },
+            None => EmuRobot::Quadruped,
+        },
         ..EmulateOptions::default()
     };
     let r = if a.pil {

@@ -105,6 +105,10 @@ pub struct ShippedSolution {
     /// variables live on (a refined grid is not uniform); uniform if absent.
     #[serde(default)]
     pub fracs: Vec<Vec<f64>>,
+    /// The solve's multipliers, if it returned them: a `--warm` start of
+    /// the same problem resumes from the primal-dual point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multipliers: Option<crate::optimize::solver::Multipliers>,
 }
 
 /// Everything the demo found (`report.json`).
@@ -164,7 +168,8 @@ impl ShippedSolution {
             p.name,
             tr.n
         );
-        let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone() };
+        let multipliers = self.multipliers.clone();
+        let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone(), multipliers };
         Ok(Solution::at(tr, self.x.clone(), outcome))
     }
 
@@ -185,6 +190,8 @@ impl ShippedSolution {
             if let Some(i) = tr.sigma.filter(|&i| self.x.len() == tr.n && i < self.x.len()) {
                 self.x.remove(i);
                 self.variables = self.x.len();
+                // they belong to the problem with σ
+                self.multipliers = None;
             }
         }
         Ok(self)
@@ -198,6 +205,7 @@ impl ShippedSolution {
             variables: sol.tr.n,
             x: sol.x.clone(),
             fracs: sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect(),
+            multipliers: sol.outcome.multipliers.clone(),
         }
     }
 

@@ -24,6 +24,7 @@
 
 pub mod pil;
 pub mod plant;
+pub mod robot;
 pub mod stance;
 pub mod trot_table;
 
@@ -37,15 +38,16 @@ use serde::Serialize;
 use strider_firmware::control::approach::MAX_APPROACH_S;
 use strider_firmware::control::base::bryant_base_from_quaternion;
 use strider_firmware::control::mode::ControlMode;
-use strider_firmware::control::{quadruped, quadruped_link_config, ControlConfig, Controller, Law, Measurement, QuadrupedController};
+use strider_firmware::control::{quadruped, ControlConfig, Controller, Law, Measurement};
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 use strider_shared::gait::{Sample, TableHeader};
 use strider_shared::msg::HostMsg;
 
 use crate::gait::GaitTable;
-use crate::robots::quadruped as robot;
+use crate::robots::quadruped as builtin;
 pub use plant::{Plant, PlantKind};
+pub use robot::{EmuController, EmuRobot};
 use crate::transport::faults::FaultConfig;
 use crate::transport::serial::SerialTransport;
 use crate::transport::sim::{Medium, Sim, SimDevice, SimFrame, SimSerialPort};
@@ -127,6 +129,9 @@ pub struct EmulateOptions {
     /// static torques use it), not into the gait table, which was
     /// optimized without it. Zero (the built-in robot's model) by default.
     pub armature: f64,
+    /// The robot: the built-in quadruped (the default), or a URDF
+    /// quadruped (software in the loop only).
+    pub robot: EmuRobot,
 }
 
 /// The derivative gain the CLI passes by default: the firmware's default
@@ -160,6 +165,7 @@ impl Default for EmulateOptions {
             second_upload: None,
             plant: PlantKind::default(),
             armature: 0.0,
+            robot: EmuRobot::default(),
         }
     }
 }
@@ -358,21 +364,20 @@ pub trait Firmware {
 pub struct Sil {
     link: Box<Link>,
     end: Box<SerialEnd>,
-    ctl: Box<QuadrupedController>,
+    ctl: Box<EmuController>,
 }
 
 impl Sil {
     /// The controller (law, gains per `opts`) in Idle and its link.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let cfg = quadruped_link_config(opts.watchdog.as_micros() as u64, [0, 1, 0]).map_err(|e| anyhow::anyhow!("link config: {e:?}"))?;
-        let mut fw_model = quadruped::model::<f32>().map_err(|e| anyhow::anyhow!("model: {e:?}"))?;
-        fw_model.set_drive_armature(opts.armature as f32).map_err(|e| anyhow::anyhow!("armature {} kg·m²: {e}", opts.armature))?;
+        let (fw_model, feet) = opts.robot.firmware_model(opts.armature as f32)?;
+        let cfg = opts.robot.link_config(&fw_model, opts.watchdog.as_micros() as u64)?;
         let mut config = ControlConfig::for_model(&fw_model);
         if let Some(kd) = opts.kd {
             config.kd = [kd; strider_shared::MAX_JOINTS];
         }
         if let Some((kp, kd)) = opts.knee_gains {
-            for k in quadruped::KNEES {
+            for k in opts.robot.knees(&fw_model) {
                 if let (Some(p), Some(d)) = (config.kp.get_mut(k), config.kd.get_mut(k)) {
                     (*p, *d) = (kp, kd);
                 }
@@ -381,7 +386,7 @@ impl Sil {
         if let Some(f) = opts.configure {
             f(&mut config);
         }
-        let mut ctl = Controller::new(fw_model, config, &quadruped::FOOT_FRAMES).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
+        let mut ctl = Controller::new(fw_model, config, &feet).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
         ctl.set_law(opts.law);
         Ok(Sil { link: Box::new(Link::new(cfg)), end: Box::new(SerialEnd::new()), ctl: Box::new(ctl) })
     }
@@ -500,7 +505,7 @@ impl Device {
     }
 
     /// The controller.
-    pub fn controller(&self) -> &QuadrupedController {
+    pub fn controller(&self) -> &EmuController {
         &self.fw.ctl
     }
 }
@@ -508,7 +513,7 @@ impl Device {
 impl<F: Firmware> Device<F> {
     /// The standing robot driven by `fw`.
     pub fn with_firmware(fw: F, opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let sim = Plant::new(opts.plant, PERIOD_US as f64 * 1e-6, opts.armature)?;
+        let sim = Plant::new(opts.plant, PERIOD_US as f64 * 1e-6, opts.armature, &opts.robot)?;
         let mut speed_limits = [f64::INFINITY; NJ];
         let limits = sim.model().bodies.iter().skip(1).flat_map(|b| b.velocity.iter().take(b.nv()).copied());
         for (o, l) in speed_limits.iter_mut().zip(limits) {
@@ -727,11 +732,35 @@ impl<F: Firmware> Rig<F> {
 /// relative to their hips (planar leg kinematics of flexion and knee) over
 /// their summed stance fractions of the cycle.
 pub fn planned_distance_per_cycle(table: &GaitTable) -> f64 {
-    let legs = robot::legs();
-    let foot_x = |leg: usize, q: &[f32]| -> f64 {
+    let legs = builtin::legs();
+    let foot_x = |i: usize, leg: usize| -> f64 {
+        let q = table.samples.get(i).map_or(&[][..], |s| s.q.as_slice());
         let (h, k) = (q.get(3 * leg + 1).copied().unwrap_or(0.0) as f64, q.get(3 * leg + 2).copied().unwrap_or(0.0) as f64);
-        -(robot::THIGH_LENGTH * h.sin() + legs[leg].shank_length * (h + k).sin())
+        -(builtin::THIGH_LENGTH * h.sin() + legs[leg].shank_length * (h + k).sin())
     };
+    stance_travel(table, foot_x)
+}
+
+/// [`planned_distance_per_cycle`] for the emulated `robot`: for a URDF
+/// robot with each foot's forward position relative to the torso from the
+/// forward kinematics of the plant's model (level torso).
+pub fn planned_distance(robot: &EmuRobot, table: &GaitTable) -> anyhow::Result<f64> {
+    if *robot == EmuRobot::Quadruped {
+        return Ok(planned_distance_per_cycle(table));
+    }
+    let model = robot.plant_model(0.0)?;
+    let feet = robot.feet();
+    let mut x = Vec::with_capacity(table.samples.len());
+    for s in &table.samples {
+        let joints: Vec<f64> = s.q.iter().map(|v| f64::from(*v)).collect();
+        x.push(stance::feet_in_base(&model, &feet, &joints)?.iter().map(|p| p.x).collect::<Vec<f64>>());
+    }
+    Ok(stance_travel(table, |i, leg| x.get(i).and_then(|f| f.get(leg)).copied().unwrap_or(0.0)))
+}
+
+/// The forward distance per cycle from `foot_x(sample, foot)` (m, forward
+/// position of the foot relative to the torso at a sample).
+fn stance_travel(table: &GaitTable, foot_x: impl Fn(usize, usize) -> f64) -> f64 {
     let n = table.samples.len();
     if n < 2 {
         return 0.0;
@@ -744,7 +773,7 @@ pub fn planned_distance_per_cycle(table: &GaitTable) -> f64 {
         for i in 0..n {
             let (a, b) = (&table.samples[i], &table.samples[(i + 1) % n]);
             if a.contacts.get(leg) == Some(&true) && b.contacts.get(leg) == Some(&true) {
-                travel += foot_x(leg, &a.q) - foot_x(leg, &b.q);
+                travel += foot_x(i, leg) - foot_x((i + 1) % n, leg);
                 stance_intervals += 1;
             }
         }
@@ -770,12 +799,13 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
     let mut rig = Rig::with_firmware(fw, opts)?;
     let sim = rig.sim.clone();
     let mut stance = "default".to_string();
+    let feet = opts.robot.feet();
     if let (Some(table), true, false) = (table, opts.stand_in_table, opts.stand_only) {
         let first = table.samples.first().context("the table has no samples")?;
         let joints: Vec<f64> = first.q.iter().map(|x| f64::from(*x)).collect();
         stance = sim
             .with_device(|d| -> anyhow::Result<String> {
-                let (q, spread) = stance::stand_in(d.sim.model(), &joints)?;
+                let (q, spread) = stance::stand_in(d.sim.model(), &feet, &joints)?;
                 if spread <= stance::MAX_FOOT_SPREAD {
                     d.sim.set_state(0.0, &q, &[0.0; NV])?;
                     return Ok(format!("the table's first posture (feet within {:.1} mm of the ground)", spread * 1e3));
@@ -784,16 +814,16 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
                 // first posture on three feet, if that stands
                 // the table's planned contacts at its first sample, as bits
                 // in the robot's foot order
-                let planned = robot::FEET.iter().enumerate().fold(0u8, |bits, (i, name)| {
+                let planned = feet.iter().enumerate().fold(0u8, |bits, (i, name)| {
                     let down = table.feet.iter().position(|f| f == name).and_then(|k| first.contacts.get(k)).copied().unwrap_or(false);
                     if down { bits | (1 << i) } else { bits }
                 });
-                match stance::stand_on_three(d.sim.model(), &joints, planned)? {
+                match stance::stand_on_three(d.sim.model(), &feet, &joints, planned)? {
                     Some(t) if t.margin >= stance::MIN_STATIC_MARGIN => {
                         d.sim.set_state(0.0, &t.q, &[0.0; NV])?;
                         Ok(format!(
                             "the table's first posture on three feet ({} {:.1} mm up; centre of mass {:.1} mm inside the support triangle)",
-                            robot::FEET.get(t.lifted).copied().unwrap_or("?"),
+                            feet.get(t.lifted).map_or("?", String::as_str),
                             t.lift * 1e3,
                             t.margin * 1e3
                         ))
@@ -861,7 +891,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         let period = table.period as f64;
         // the clock wraps at the step after the last one of a cycle
         let run_for = Duration::from_secs_f64(period * opts.cycles as f64) + Duration::from_micros(2 * PERIOD_US);
-        planned = planned_distance_per_cycle(table) * opts.cycles as f64;
+        planned = planned_distance(&opts.robot, table)? * opts.cycles as f64;
         // timed from the gait's start (the first step after the approach),
         // which the device logged
         let start = sim.with_device(|d| d.log.gait_start_s).map_or_else(|| session.transport().now(), Duration::from_secs_f64);

@@ -474,6 +474,9 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
     if opts.armature != 0.0 {
         bail!("--pil runs the board firmware's model, which has no armature; --armature is software in the loop only");
     }
+    if opts.robot != super::EmuRobot::Quadruped {
+        bail!("--pil runs the board firmware, which carries the built-in quadruped only; --urdf is software in the loop only");
+    }
     if opts.kd != Some(BOARD_KD) {
         bail!("--pil runs the board firmware's gains (kd = {BOARD_KD} N·m·s/rad, the control crate's default); --kd and --firmware-gains are software in the loop only");
     }

@@ -1,7 +1,7 @@
-//! The emulated robot: the quadruped on one of the two simulators, stepped
+//! The emulated robot (a quadruped, [`EmuRobot`]) on one of the two simulators, stepped
 //! to each control time with the firmware's torques held.
 
-use crate::robots::quadruped as robot;
+use super::robot::EmuRobot;
 use crate::sim::{ContactState, SimConfig, SimError, Simulator, TimeStepping, TimeSteppingConfig};
 use crate::robots::{RobotModel, NB, NV};
 use serde::Serialize;
@@ -34,19 +34,22 @@ pub enum Plant {
 }
 
 impl Plant {
-    /// The built-in quadruped (quaternion base) with point feet, standing;
-    /// `armature` (kg·m², every actuated joint: `J_rotor·N²` of its motor and
-    /// gear) added to the model's joint-space inertia.
-    pub fn new(kind: PlantKind, period_s: f64, armature: f64) -> anyhow::Result<Self> {
-        let mut model: RobotModel = robot::quadruped_quaternion()?;
-        model.set_drive_armature(armature).map_err(|e| anyhow::anyhow!("armature {armature} kg·m²: {e}"))?;
+    /// The `robot` (quaternion base) with point feet, standing
+    /// ([`EmuRobot::standing`]); `armature` (kg·m², every actuated joint:
+    /// `J_rotor·N²` of its motor and gear) added to the model's joint-space
+    /// inertia.
+    pub fn new(kind: PlantKind, period_s: f64, armature: f64, robot: &EmuRobot) -> anyhow::Result<Self> {
+        let model = robot.plant_model(armature)?;
+        let standing = robot.standing(&model)?;
+        let names = robot.feet();
+        let feet_names: Vec<&str> = names.iter().map(String::as_str).collect();
         let mut plant = match kind {
             PlantKind::TimeStepping => {
                 let cfg = TimeSteppingConfig { dt: period_s / 4.0, ..TimeSteppingConfig::default() };
-                Plant::Stepping(Box::new(TimeStepping::new(model, &robot::FEET, cfg)?))
+                Plant::Stepping(Box::new(TimeStepping::new(model, &feet_names, cfg)?))
             }
             PlantKind::Events => {
-                let feet: Vec<(&str, ContactKind)> = robot::FEET.iter().map(|n| (*n, ContactKind::Point)).collect();
+                let feet: Vec<(&str, ContactKind)> = feet_names.iter().map(|n| (*n, ContactKind::Point)).collect();
                 let mut sim = Simulator::new(model, &feet, SimConfig::rk4(period_s))?;
                 let tau = Rc::new(RefCell::new(vec![0.0; NV]));
                 let t2 = tau.clone();
@@ -59,7 +62,7 @@ impl Plant {
             }
         };
         let rest = vec![0.0; plant.model().nv()];
-        plant.set_state(0.0, &robot::standing_configuration_quaternion(), &rest)?;
+        plant.set_state(0.0, &standing, &rest)?;
         Ok(plant)
     }
 

@@ -19,7 +19,6 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use strider_firmware::dynamics::{center_of_mass, forward_kinematics, frame_placement};
 use strider_firmware::model::Data;
 
-use crate::robots::quadruped as robot;
 use crate::robots::RobotModel;
 
 /// The largest height of a foot above the lowest in a table's first
@@ -35,8 +34,8 @@ pub const MIN_STATIC_MARGIN: f64 = 0.005;
 /// joint angles `joints` (rad, model order): `[x, y, z, qx, qy, qz, qw,
 /// joints…]` (length 19), and the largest height of a foot above the
 /// ground in it (m).
-pub fn stand_in(model: &RobotModel, joints: &[f64]) -> anyhow::Result<([f64; 19], f64)> {
-    let (q, _, feet) = posture(model, joints)?;
+pub fn stand_in(model: &RobotModel, feet: &[String], joints: &[f64]) -> anyhow::Result<([f64; 19], f64)> {
+    let (q, _, feet) = posture(model, feet, joints)?;
     let centroid = feet.iter().sum::<Vector3<f64>>() / feet.len() as f64;
     let cov = feet.iter().map(|p| (p - centroid) * (p - centroid).transpose()).sum::<Matrix3<f64>>();
     let eig = cov.symmetric_eigen();
@@ -47,13 +46,20 @@ pub fn stand_in(model: &RobotModel, joints: &[f64]) -> anyhow::Result<([f64; 19]
     Ok((q, highest))
 }
 
+/// The feet `names` (base frame, m) of the quaternion-base model `model`
+/// with the joint angles `joints` and the base at the origin.
+pub fn feet_in_base(model: &RobotModel, names: &[String], joints: &[f64]) -> anyhow::Result<Vec<Vector3<f64>>> {
+    Ok(posture(model, names, joints)?.2)
+}
+
 /// A configuration with its centre of mass and its feet (base frame, m).
 type Posture = ([f64; 19], Vector3<f64>, Vec<Vector3<f64>>);
 
 /// The quaternion-base configuration with the joint angles `joints` and the
-/// base at the origin; its centre of mass and its feet (base frame, m).
-fn posture(model: &RobotModel, joints: &[f64]) -> anyhow::Result<Posture> {
+/// base at the origin; its centre of mass and its feet `names` (base frame, m).
+fn posture(model: &RobotModel, names: &[String], joints: &[f64]) -> anyhow::Result<Posture> {
     anyhow::ensure!(joints.len() == 12, "{} joint angles for the quadruped's 12 joints", joints.len());
+    anyhow::ensure!(model.nq() == 19, "a quaternion-base quadruped (nq 19), not nq {}", model.nq());
     anyhow::ensure!(joints.iter().all(|x| x.is_finite()), "a joint angle is not finite: {joints:?}");
     let mut q = [0.0; 19];
     q[6] = 1.0;
@@ -62,8 +68,8 @@ fn posture(model: &RobotModel, joints: &[f64]) -> anyhow::Result<Posture> {
     forward_kinematics(model, &mut data, &q, None, None).map_err(|e| anyhow::anyhow!("forward kinematics: {e:?}"))?;
     center_of_mass(model, &mut data).map_err(|e| anyhow::anyhow!("centre of mass: {e:?}"))?;
     let com = Vector3::new(data.com.x, data.com.y, data.com.z);
-    let mut feet = Vec::with_capacity(robot::FEET.len());
-    for name in robot::FEET {
+    let mut feet = Vec::with_capacity(names.len());
+    for name in names {
         let f = model.frame_index(name).with_context(|| format!("the model has no frame {name}"))?;
         let p = frame_placement(model, &data, f).map_err(|e| anyhow::anyhow!("{name}: {e:?}"))?.trans;
         feet.push(Vector3::new(p.x, p.y, p.z));
@@ -94,7 +100,7 @@ fn level(mut q: [f64; 19], feet: &[Vector3<f64>], normal: Vector3<f64>) -> ([f64
 pub struct ThreeFootStand {
     /// The configuration (quaternion base, length 19).
     pub q: [f64; 19],
-    /// The foot in the air (index into [`robot::FEET`]).
+    /// The foot in the air (index into the feet).
     pub lifted: usize,
     /// Its height above the ground (m).
     pub lift: f64,
@@ -104,13 +110,13 @@ pub struct ThreeFootStand {
 }
 
 /// The robot in the posture `joints` on three feet: for each choice of the
-/// foot in the air that is not in `planned` (bit `i`: foot `i` of
-/// [`robot::FEET`] is on the ground in the table), the torso turned so that
+/// foot in the air that is not in `planned` (bit `i`: foot `i` of `feet`
+/// is on the ground in the table), the torso turned so that
 /// the other three are on the ground; the one with the largest static
 /// stability margin, if a choice keeps the lifted foot above the ground and
 /// the centre of mass over the triangle.
-pub fn stand_on_three(model: &RobotModel, joints: &[f64], planned: u8) -> anyhow::Result<Option<ThreeFootStand>> {
-    let (q, com, feet) = posture(model, joints)?;
+pub fn stand_on_three(model: &RobotModel, feet: &[String], joints: &[f64], planned: u8) -> anyhow::Result<Option<ThreeFootStand>> {
+    let (q, com, feet) = posture(model, feet, joints)?;
     let mut best: Option<ThreeFootStand> = None;
     for lifted in (0..feet.len()).filter(|i| planned & (1 << i) == 0) {
         let tri: Vec<Vector3<f64>> = feet.iter().enumerate().filter(|(i, _)| *i != lifted).map(|(_, p)| *p).collect();
@@ -150,11 +156,16 @@ pub fn stand_on_three(model: &RobotModel, joints: &[f64], planned: u8) -> anyhow
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robots::quadruped as robot;
+
+    fn feet() -> Vec<String> {
+        robot::FEET.iter().map(|s| s.to_string()).collect()
+    }
 
     #[test]
     fn the_default_stand_is_found_again() {
         let m = robot::quadruped_quaternion().unwrap();
-        let (q, spread) = stand_in(&m, &robot::standing_joint_angles()).unwrap();
+        let (q, spread) = stand_in(&m, &feet(), &robot::standing_joint_angles()).unwrap();
         let want = robot::standing_configuration_quaternion();
         for (a, b) in q.iter().zip(want.iter()) {
             assert!((a - b).abs() < 1e-9, "{q:?} vs {want:?}");
@@ -168,16 +179,16 @@ mod tests {
         let mut j = robot::standing_joint_angles();
         j[0] = 0.2; // front-left abduction: that foot moves out and up
         j[4] -= 0.1;
-        let (q, spread) = stand_in(&m, &j).unwrap();
+        let (q, spread) = stand_in(&m, &feet(), &j).unwrap();
         let mut data: Box<Data<f64, { crate::robots::NB }, { crate::robots::NV }>> = Box::default();
         forward_kinematics(&m, &mut data, &q, None, None).unwrap();
         let z: Vec<f64> = robot::FEET.iter().map(|n| frame_placement(&m, &data, m.frame_index(n).unwrap()).unwrap().trans.z).collect();
         let min = z.iter().copied().fold(f64::INFINITY, f64::min);
         assert!(min.abs() < 1e-12, "{z:?}");
         assert!(z.iter().all(|h| *h >= -1e-12 && *h <= spread + 1e-12), "{z:?} {spread}");
-        assert!(stand_in(&m, &j[..11]).is_err());
+        assert!(stand_in(&m, &feet(), &j[..11]).is_err());
         j[3] = f64::NAN;
-        assert!(stand_in(&m, &j).is_err());
+        assert!(stand_in(&m, &feet(), &j).is_err());
     }
 
     /// A leg folded up: the robot stands on three feet, which are on the
@@ -191,9 +202,9 @@ mod tests {
         let mut j = robot::standing_joint_angles();
         // front-left: the knee bent further, the foot pulled up
         j[2] += if robot::standing_joint_angles()[2] < 0.0 { -0.6 } else { 0.6 };
-        let (_, spread) = stand_in(&m, &j).unwrap();
+        let (_, spread) = stand_in(&m, &feet(), &j).unwrap();
         assert!(spread > MAX_FOOT_SPREAD, "the feet must not all touch for this test: {spread}");
-        let t = stand_on_three(&m, &j, 0).unwrap().expect("stands on three");
+        let t = stand_on_three(&m, &feet(), &j, 0).unwrap().expect("stands on three");
         assert!(t.margin > 0.0 && t.lift > MAX_FOOT_SPREAD, "{t:?}");
         let mut data: Box<Data<f64, { crate::robots::NB }, { crate::robots::NV }>> = Box::default();
         forward_kinematics(&m, &mut data, &t.q, None, None).unwrap();
@@ -207,11 +218,11 @@ mod tests {
         }
         // a foot the table has on the ground is never the lifted one
         let keep = 1u8 << t.lifted;
-        if let Some(o) = stand_on_three(&m, &j, keep).unwrap() {
+        if let Some(o) = stand_on_three(&m, &feet(), &j, keep).unwrap() {
             assert_ne!(o.lifted, t.lifted);
             assert!(o.margin <= t.margin);
         }
-        assert_eq!(stand_on_three(&m, &j, 0b1111).unwrap(), None);
-        assert!(stand_on_three(&m, &j[..11], 0).is_err());
+        assert_eq!(stand_on_three(&m, &feet(), &j, 0b1111).unwrap(), None);
+        assert!(stand_on_three(&m, &feet(), &j[..11], 0).is_err());
     }
 }

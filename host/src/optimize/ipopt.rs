@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::time::Instant;
 
-use super::solver::{NlpSolver, SolveOptions, SolveOutcome, SparseNlp, Status};
+use super::solver::{warm_multipliers, Multipliers, NlpSolver, SolveOptions, SolveOutcome, SparseNlp, Status, WARM_MU, WARM_PUSH};
 
 type Index = c_int;
 type Number = f64;
@@ -234,6 +234,7 @@ impl NlpSolver for Ipopt {
         let nnz = nlp.jac_pattern().0.len();
         let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
         let nnz_h = if exact { nlp.hess_pattern().0.len() } else { 0 };
+        let warm_mult = warm_multipliers(opt, n, m);
         // held until the problem is freed; a poisoned lock (a panic in an
         // earlier solve's callback) guards no data, so it is taken anyway
         let _one_at_a_time = SOLVE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
@@ -265,6 +266,7 @@ impl NlpSolver for Ipopt {
                 iterations: 0,
                 seconds: 0.0,
                 detail: "CreateIpoptProblem returned null".into(),
+                multipliers: None,
             };
         }
         // SAFETY: p is a live problem; the strings outlive the calls.
@@ -295,7 +297,16 @@ impl NlpSolver for Ipopt {
             AddIpoptNumOption(p, cs("max_cpu_time").into_raw(), opt.max_seconds * 8.0);
             AddIpoptIntOption(p, cs("max_iter").into_raw(), opt.max_iter as Index);
             AddIpoptIntOption(p, cs("print_level").into_raw(), opt.print_level.min(12) as Index);
-            if opt.warm {
+            if warm_mult.is_some() {
+                // a solution with its multipliers: start at that primal-dual
+                // point, barely pushed from the bounds, near the end of the
+                // barrier path
+                AddIpoptStrOption(p, cs("warm_start_init_point").into_raw(), cs("yes").into_raw());
+                for k in ["warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push", "warm_start_slack_bound_frac", "warm_start_mult_bound_push"] {
+                    AddIpoptNumOption(p, cs(k).into_raw(), WARM_PUSH);
+                }
+                AddIpoptNumOption(p, cs("mu_init").into_raw(), WARM_MU);
+            } else if opt.warm {
                 // a converged neighbour: start with a small barrier parameter
                 AddIpoptNumOption(p, cs("mu_init").into_raw(), 1e-4);
                 AddIpoptNumOption(p, cs("bound_push").into_raw(), 1e-6);
@@ -314,9 +325,10 @@ impl NlpSolver for Ipopt {
         let mut x = x0.to_vec();
         let mut g = vec![0.0; m];
         let mut obj = 0.0;
-        let mut mg = vec![0.0; m];
-        let mut ml = vec![0.0; n];
-        let mut mu = vec![0.0; n];
+        let (mut mg, mut ml, mut mu) = match warm_mult {
+            Some(w) => (w.g.clone(), w.z_l.clone(), w.z_u.clone()),
+            None => (vec![0.0; m], vec![0.0; n], vec![0.0; n]),
+        };
         let deadline = t0 + std::time::Duration::from_secs_f64(opt.max_seconds.clamp(0.0, 1e9));
         let u = User { nlp, iterations: std::cell::Cell::new(0), deadline };
         // SAFETY: all buffers have the sizes IPOPT expects; `u` outlives the call.
@@ -349,6 +361,8 @@ impl NlpSolver for Ipopt {
         // IPOPT 3.11 leaves the objective unset on some exits (the CPU-time
         // limit): report the objective of the point it returns
         let objective = if x.iter().all(|v| v.is_finite()) { nlp.f(&x) } else { obj };
-        SolveOutcome { status, x, objective, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}") }
+        let multipliers = Multipliers { g: mg, z_l: ml, z_u: mu };
+        let multipliers = multipliers.fits(n, m).then_some(multipliers);
+        SolveOutcome { status, x, objective, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}"), multipliers }
     }
 }

@@ -157,6 +157,7 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         warm: false,
         exact_hessian: p.solver.hessian == "exact",
         extra: p.solver.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+        multipliers: None,
     };
     let mut stages = Vec::new();
     let mut last_x0 = Vec::new();
@@ -166,6 +167,9 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
     for (gi, &total) in grids.iter().enumerate() {
         // every start is made on the full DAE transcription of the grid and,
         // with the reduced dynamics, restricted to the independent states
+        // a warm start on the solution's own grid also takes its multipliers
+        // (if the NLP has the same size: the solver checks)
+        let mut multipliers = None;
         let (_, x0, warm) = match (&prev, &start) {
             (Some((tr, x)), _) => {
                 // with the reduced dynamics, the point in full coordinates
@@ -186,6 +190,7 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
                     && sol.tr.phases.iter().zip(&nf).all(|(pv, f)| pv.n == f.len())
                     && sol.x.len() == sol.tr.n;
                 if same {
+                    multipliers = sol.outcome.multipliers.clone();
                     let own: Vec<Vec<f64>> = sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect();
                     let x0 = start_on(&s, &own, |nt| if nt.n == sol.x.len() { sol.x.clone() } else { guess::regrid(&sol.tr, &sol.x, nt) });
                     (own, Some(x0), true)
@@ -206,9 +211,17 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             }
         };
         let (tr, mut x0) = x0.unwrap_or_else(|| unreachable!());
+        // the multipliers only for the same problem (resuming a solve): from
+        // a neighbour (another speed) the primal start alone did better,
+        // measured on the 100-interval sweep (BENCHMARKS.md)
+        if let (None, Start::Warm(sol)) = (&prev, &start) {
+            if !same_problem(&sol.tr, &tr, &x0) {
+                multipliers = None;
+            }
+        }
         tr.seed_sigma(&mut x0);
         last_x0 = x0.clone();
-        let opt = SolveOptions { warm, ..base_opt.clone() };
+        let opt = SolveOptions { warm, multipliers, ..base_opt.clone() };
         let (eq, ineq) = tr.counts();
         log(&format!(
             "grid {}/{}: {} intervals, {} variables, {} equality + {} inequality constraints, {} jacobian nonzeros",
@@ -293,6 +306,19 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
         (tr, x, None)
     };
     Ok(Solution { tr, x, stages, outcome, eval_seconds, margin, nlp, full_dae_violation, nlp_violated })
+}
+
+/// Whether `a` and `b` are the same NLP: the same size and bounds, and the
+/// same objective and constraint values at `x` to round-off (a problem at
+/// another speed differs in its speed row).
+fn same_problem(a: &Transcription, b: &Transcription, x: &[f64]) -> bool {
+    if !(a.n == b.n && x.len() == a.n && a.xl == b.xl && a.xu == b.xu && a.gl == b.gl && a.gu == b.gu) {
+        return false;
+    }
+    // both with derivatives: the same code path, whatever either cached
+    let (ea, eb) = (a.eval(x, true), b.eval(x, true));
+    let close = |u: f64, v: f64| (u - v).abs() <= 1e-10 * (1.0 + u.abs().max(v.abs()));
+    close(ea.f, eb.f) && ea.g.len() == eb.g.len() && ea.g.iter().zip(eb.g.iter()).all(|(u, v)| close(*u, *v))
 }
 
 /// The transcription of `s` on the grid `fracs` and its start from `make`,

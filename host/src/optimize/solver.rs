@@ -59,6 +59,41 @@ pub struct SolveOptions {
     /// Extra backend options (`name`, `value`), passed through as given
     /// (IPOPT: numbers, integers or strings by the form of the value).
     pub extra: Vec<(String, String)>,
+    /// With `warm`: the multipliers of the solution the start comes from
+    /// (an NLP of the same size), so that the backend starts at that primal
+    /// and dual point with a small barrier parameter instead of estimating
+    /// the duals (IPOPT's `warm_start_init_point`). Ignored if their lengths
+    /// are not the NLP's.
+    pub multipliers: Option<Multipliers>,
+}
+
+/// The multipliers of a solve, in the backends' common convention (IPOPT's:
+/// `∇f + J_gᵀ λ − z_L + z_U = 0` at a solution).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Multipliers {
+    /// Constraint multipliers `λ` (length m).
+    pub g: Vec<f64>,
+    /// Lower-bound multipliers `z_L ≥ 0` (length n).
+    pub z_l: Vec<f64>,
+    /// Upper-bound multipliers `z_U ≥ 0` (length n).
+    pub z_u: Vec<f64>,
+}
+
+impl Multipliers {
+    /// Whether they belong to an NLP of `n` variables and `m` constraints,
+    /// and are finite.
+    pub fn fits(&self, n: usize, m: usize) -> bool {
+        self.g.len() == m
+            && self.z_l.len() == n
+            && self.z_u.len() == n
+            && self.g.iter().chain(&self.z_l).chain(&self.z_u).all(|v| v.is_finite())
+    }
+}
+
+/// The warm-start multipliers of `opt` if there are some for an NLP of `n`
+/// variables and `m` constraints.
+pub fn warm_multipliers(opt: &SolveOptions, n: usize, m: usize) -> Option<&Multipliers> {
+    opt.multipliers.as_ref().filter(|mu| opt.warm && mu.fits(n, m))
 }
 
 impl Default for SolveOptions {
@@ -72,6 +107,7 @@ impl Default for SolveOptions {
             warm: false,
             exact_hessian: true,
             extra: Vec::new(),
+            multipliers: None,
         }
     }
 }
@@ -114,6 +150,16 @@ pub struct SolveOutcome {
     pub seconds: f64,
     /// The backend's own status text.
     pub detail: String,
+    /// The multipliers at `x`, if the backend returned them.
+    pub multipliers: Option<Multipliers>,
+}
+
+impl SolveOutcome {
+    /// The outcome of a point that was not solved here (a guess, a shipped
+    /// solution): no iterations, no time, no multipliers, objective 0.
+    pub fn given(status: Status, x: Vec<f64>, detail: impl Into<String>) -> Self {
+        SolveOutcome { status, x, objective: 0.0, iterations: 0, seconds: 0.0, detail: detail.into(), multipliers: None }
+    }
 }
 
 /// An NLP solver.
@@ -123,6 +169,16 @@ pub trait NlpSolver {
     /// Solve from `x0`.
     fn solve(&self, nlp: &dyn SparseNlp, x0: &[f64], opt: &SolveOptions) -> SolveOutcome;
 }
+
+/// How far a warm start with multipliers pushes the point and the bound
+/// multipliers from their bounds (IPOPT's `warm_start_*_push`, `*_frac`):
+/// little, the point is a solution.
+pub const WARM_PUSH: f64 = 1e-9;
+
+/// The barrier parameter a warm start with multipliers begins at: near the
+/// end of a converged solve (IPOPT's `mu_target` 0, the last μ of a
+/// 10⁻⁶-tolerance solve is of order 10⁻⁹ to 10⁻⁷).
+pub const WARM_MU: f64 = 1e-7;
 
 /// The pure-Rust interior-point solver `ripopt` (IPOPT's algorithm), with the
 /// NLP's exact Hessian or the limited-memory (L-BFGS) approximation.
@@ -196,7 +252,7 @@ impl NlpSolver for Ripopt {
     }
     fn solve(&self, nlp: &dyn SparseNlp, x0: &[f64], opt: &SolveOptions) -> SolveOutcome {
         let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
-        let o = ripopt::SolverOptions {
+        let mut o = ripopt::SolverOptions {
             tol: opt.tol,
             constr_viol_tol: opt.constr_tol,
             max_iter: opt.max_iter,
@@ -206,6 +262,29 @@ impl NlpSolver for Ripopt {
             mu_init: if opt.warm { 1e-4 } else { 0.1 },
             ..Default::default()
         };
+        if let Some(mu) = warm_multipliers(opt, nlp.n(), nlp.m()) {
+            o.warm_start = true;
+            o.warm_start_y = Some(mu.g.clone());
+            o.warm_start_z_l = Some(mu.z_l.clone());
+            o.warm_start_z_u = Some(mu.z_u.clone());
+            o.warm_start_bound_push = WARM_PUSH;
+            o.warm_start_bound_frac = WARM_PUSH;
+            o.warm_start_mult_bound_push = WARM_PUSH;
+            o.warm_start_target_mu = Some(WARM_MU);
+            // the inequality rows' slacks at their values, with their
+            // bound multipliers from λ (λ < 0 where g ≥ g_l binds), pushed
+            // as little as the variables (ripopt pushes slacks by
+            // `bound_push`)
+            let mut g = vec![0.0; nlp.m()];
+            nlp.g(x0, &mut g);
+            let (gl, gu) = nlp.g_bounds();
+            let ineq = |i: usize| gl.get(i) != gu.get(i);
+            o.warm_start_v_l = Some(mu.g.iter().enumerate().map(|(i, l)| if ineq(i) { (-l).max(0.0) } else { 0.0 }).collect());
+            o.warm_start_v_u = Some(mu.g.iter().enumerate().map(|(i, l)| if ineq(i) { l.max(0.0) } else { 0.0 }).collect());
+            o.warm_start_s = Some(g);
+            o.bound_push = WARM_PUSH;
+            o.bound_frac = WARM_PUSH;
+        }
         let adapter = Adapter { nlp, x0, exact };
         let t0 = Instant::now();
         let r = ripopt::solve(&adapter, &o);
@@ -219,14 +298,9 @@ impl NlpSolver for Ripopt {
             S::MaxIterations | S::MaxTimeExceeded => Status::Limit,
             other => Status::Failed(format!("{other:?}")),
         };
-        SolveOutcome {
-            status,
-            objective: r.objective,
-            x: r.x,
-            iterations: r.iterations,
-            seconds,
-            detail: format!("{:?}", r.status),
-        }
+        let multipliers = Multipliers { g: r.constraint_multipliers, z_l: r.bound_multipliers_lower, z_u: r.bound_multipliers_upper };
+        let multipliers = multipliers.fits(nlp.n(), nlp.m()).then_some(multipliers);
+        SolveOutcome { status, objective: r.objective, x: r.x, iterations: r.iterations, seconds, detail: format!("{:?}", r.status), multipliers }
     }
 }
 
