@@ -71,3 +71,38 @@ fn a_urdf_robot_without_the_foot_frame_is_an_error() {
     let e = run(None, &EmulateOptions { stand_only: true, robot, ..EmulateOptions::default() }).err().expect("no HR_TOE");
     assert!(format!("{e:#}").contains("HR_TOE"), "{e:#}");
 }
+
+/// `strider emulate --urdf` as anyone would run it: exit 0 (not fallen) on
+/// Solo's table for two cycles; with `--pil` (the board carries the built-in
+/// quadruped only) an error that says so.
+#[test]
+fn the_cli_emulates_a_urdf_robot() {
+    use strider_host::cli::emulate::{run as cli, EmulateArgs, LawArg};
+    use strider_host::emulate::PlantKind;
+    let Some(EmuRobot::Urdf { path, .. }) = solo() else { return };
+    let args = |pil: bool| EmulateArgs {
+        gait: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/solo12-trot-gait.json"),
+        cycles: 2,
+        loss: 0.0,
+        corrupt: 0.0,
+        mode: if pil { LawArg::Ct } else { LawArg::Pd },
+        noise_q: 0.0,
+        noise_v: 0.0,
+        delay: 0,
+        seed: 1,
+        kd: strider_host::emulate::STABLE_KD,
+        knee_gains: None,
+        firmware_gains: false,
+        measured_contacts: false,
+        default_stance: false,
+        pil,
+        board: None,
+        plant: PlantKind::default(),
+        armature: 0.0,
+        urdf: Some(path.clone()),
+        json: true,
+    };
+    assert_eq!(cli(args(false)).unwrap(), 0, "exit code 0: not fallen");
+    let e = cli(args(true)).err().expect("--pil with --urdf is refused");
+    assert!(format!("{e:#}").contains("--urdf"), "{e:#}");
+}

@@ -169,12 +169,12 @@ pub fn run(a: EmulateArgs) -> anyhow::Result<i32> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        print_report(&a, &r);
+        print_report(&a, &table, &r);
     }
     Ok(if r.fell { 1 } else { 0 })
 }
 
-fn print_report(a: &EmulateArgs, r: &EmulateReport) {
+fn print_report(a: &EmulateArgs, table: &GaitTable, r: &EmulateReport) {
     let how = if a.pil { "processor in the loop, board firmware in QEMU" } else { "software in the loop" };
     println!("emulate ({how}) {} — {:?}, {} cycles", a.gait.display(), a.mode, a.cycles);
     println!("  plant:              {:?}, {}; robot time {:.3} s behind the control clock", r.plant, r.law, r.plant_lag_s);
@@ -183,8 +183,9 @@ fn print_report(a: &EmulateArgs, r: &EmulateReport) {
     println!("  cycles completed:   {} ({} tracking steps, final mode {})", r.cycles_completed, r.track_steps, r.final_mode);
     println!("  tracking RMS (all): {:.4} rad", r.tracking_rms_all_rad);
     println!("  fastest joint:      {:.2} × its speed limit, while tracking", r.fastest_joint_ratio());
-    let names = strider_firmware::control::quadruped::JOINT_NAMES;
-    for (j, n) in names.iter().enumerate() {
+    // the table's joint names: the firmware's for the built-in quadruped, the
+    // URDF's for another robot
+    for (j, n) in table.joints.iter().map(|j| j.name.as_str()).enumerate() {
         println!("    {n:<12} rms {:.4} rad  max {:.4} rad", r.tracking_rms_rad.get(j).unwrap_or(&0.0), r.tracking_max_rad.get(j).unwrap_or(&0.0));
     }
     match r.min_s_h {
