@@ -168,8 +168,7 @@ impl ShippedSolution {
             p.name,
             tr.n
         );
-        let multipliers = self.multipliers.clone();
-        let outcome = SolveOutcome { status: Status::Optimal, x: self.x.clone(), objective: 0.0, iterations: 0, seconds: 0.0, detail: self.generator.clone(), multipliers };
+        let outcome = SolveOutcome { multipliers: self.multipliers.clone(), ..SolveOutcome::given(Status::Optimal, self.x.clone(), self.generator.clone()) };
         Ok(Solution::at(tr, self.x.clone(), outcome))
     }
 

@@ -46,6 +46,7 @@ use strider_shared::msg::HostMsg;
 
 use crate::gait::GaitTable;
 use crate::robots::quadruped as builtin;
+use crate::robots::RobotModel;
 pub use plant::{Plant, PlantKind};
 pub use robot::{EmuController, EmuRobot};
 use crate::transport::faults::FaultConfig;
@@ -743,17 +744,16 @@ pub fn planned_distance_per_cycle(table: &GaitTable) -> f64 {
 
 /// [`planned_distance_per_cycle`] for the emulated `robot`: for a URDF
 /// robot with each foot's forward position relative to the torso from the
-/// forward kinematics of the plant's model (level torso).
-pub fn planned_distance(robot: &EmuRobot, table: &GaitTable) -> anyhow::Result<f64> {
+/// forward kinematics of `model`, the plant's (level torso).
+pub fn planned_distance(robot: &EmuRobot, model: &RobotModel, table: &GaitTable) -> anyhow::Result<f64> {
     if *robot == EmuRobot::Quadruped {
         return Ok(planned_distance_per_cycle(table));
     }
-    let model = robot.plant_model(0.0)?;
     let feet = robot.feet();
     let mut x = Vec::with_capacity(table.samples.len());
     for s in &table.samples {
         let joints: Vec<f64> = s.q.iter().map(|v| f64::from(*v)).collect();
-        x.push(stance::feet_in_base(&model, &feet, &joints)?.iter().map(|p| p.x).collect::<Vec<f64>>());
+        x.push(stance::feet_in_base(model, &feet, &joints)?.iter().map(|p| p.x).collect::<Vec<f64>>());
     }
     Ok(stance_travel(table, |i, leg| x.get(i).and_then(|f| f.get(leg)).copied().unwrap_or(0.0)))
 }
@@ -891,7 +891,7 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         let period = table.period as f64;
         // the clock wraps at the step after the last one of a cycle
         let run_for = Duration::from_secs_f64(period * opts.cycles as f64) + Duration::from_micros(2 * PERIOD_US);
-        planned = planned_distance(&opts.robot, table)? * opts.cycles as f64;
+        planned = sim.with_device(|d| planned_distance(&opts.robot, d.sim.model(), table))? * opts.cycles as f64;
         // timed from the gait's start (the first step after the approach),
         // which the device logged
         let start = sim.with_device(|d| d.log.gait_start_s).map_or_else(|| session.transport().now(), Duration::from_secs_f64);

@@ -361,8 +361,7 @@ impl NlpSolver for Ipopt {
         // IPOPT 3.11 leaves the objective unset on some exits (the CPU-time
         // limit): report the objective of the point it returns
         let objective = if x.iter().all(|v| v.is_finite()) { nlp.f(&x) } else { obj };
-        let multipliers = Multipliers { g: mg, z_l: ml, z_u: mu };
-        let multipliers = multipliers.fits(n, m).then_some(multipliers);
+        let multipliers = Multipliers { g: mg, z_l: ml, z_u: mu }.checked(n, m);
         SolveOutcome { status, x, objective, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}"), multipliers }
     }
 }

@@ -167,9 +167,6 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
     for (gi, &total) in grids.iter().enumerate() {
         // every start is made on the full DAE transcription of the grid and,
         // with the reduced dynamics, restricted to the independent states
-        // a warm start on the solution's own grid also takes its multipliers
-        // (if the NLP has the same size: the solver checks)
-        let mut multipliers = None;
         let (_, x0, warm) = match (&prev, &start) {
             (Some((tr, x)), _) => {
                 // with the reduced dynamics, the point in full coordinates
@@ -190,7 +187,6 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
                     && sol.tr.phases.iter().zip(&nf).all(|(pv, f)| pv.n == f.len())
                     && sol.x.len() == sol.tr.n;
                 if same {
-                    multipliers = sol.outcome.multipliers.clone();
                     let own: Vec<Vec<f64>> = sol.tr.phases.iter().map(|pv| pv.frac.clone()).collect();
                     let x0 = start_on(&s, &own, |nt| if nt.n == sol.x.len() { sol.x.clone() } else { guess::regrid(&sol.tr, &sol.x, nt) });
                     (own, Some(x0), true)
@@ -211,14 +207,14 @@ pub fn solve(p: &GaitProblem, start: Start<'_>, log: &mut dyn FnMut(&str)) -> Re
             }
         };
         let (tr, mut x0) = x0.unwrap_or_else(|| unreachable!());
-        // the multipliers only for the same problem (resuming a solve): from
-        // a neighbour (another speed) the primal start alone did better,
-        // measured on the 100-interval sweep (BENCHMARKS.md)
-        if let (None, Start::Warm(sol)) = (&prev, &start) {
-            if !same_problem(&sol.tr, &tr, &x0) {
-                multipliers = None;
-            }
-        }
+        // a warm start takes the solution's multipliers only for the same
+        // problem (resuming a solve): from a neighbour (another speed) the
+        // primal start alone did better, measured on the 100-interval sweep
+        // (BENCHMARKS.md)
+        let multipliers = match (&prev, &start) {
+            (None, Start::Warm(sol)) if same_problem(&sol.tr, &tr, &x0) => sol.outcome.multipliers.clone(),
+            _ => None,
+        };
         tr.seed_sigma(&mut x0);
         last_x0 = x0.clone();
         let opt = SolveOptions { warm, multipliers, ..base_opt.clone() };

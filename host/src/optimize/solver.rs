@@ -88,6 +88,12 @@ impl Multipliers {
             && self.z_u.len() == n
             && self.g.iter().chain(&self.z_l).chain(&self.z_u).all(|v| v.is_finite())
     }
+
+    /// These, if they [`fit`](Multipliers::fits) an NLP of `n` variables and
+    /// `m` constraints (what a backend returns).
+    pub fn checked(self, n: usize, m: usize) -> Option<Self> {
+        self.fits(n, m).then_some(self)
+    }
 }
 
 /// The warm-start multipliers of `opt` if there are some for an NLP of `n`
@@ -298,8 +304,7 @@ impl NlpSolver for Ripopt {
             S::MaxIterations | S::MaxTimeExceeded => Status::Limit,
             other => Status::Failed(format!("{other:?}")),
         };
-        let multipliers = Multipliers { g: r.constraint_multipliers, z_l: r.bound_multipliers_lower, z_u: r.bound_multipliers_upper };
-        let multipliers = multipliers.fits(nlp.n(), nlp.m()).then_some(multipliers);
+        let multipliers = Multipliers { g: r.constraint_multipliers, z_l: r.bound_multipliers_lower, z_u: r.bound_multipliers_upper }.checked(nlp.n(), nlp.m());
         SolveOutcome { status, objective: r.objective, x: r.x, iterations: r.iterations, seconds, detail: format!("{:?}", r.status), multipliers }
     }
 }
