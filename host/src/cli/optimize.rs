@@ -119,13 +119,14 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         match optimize::replay::simulate(&sol) {
             Ok(c) => {
                 println!(
-                    "simulated open loop: span by span (from the collocated state at each interval midpoint, {} spans) the joints end within {} rad of the collocated ones; the whole cycle from its start strays {:.4} rad{}, base height {:+.4} m at the end; largest Floquet multiplier {}",
+                    "simulated open loop: span by span (from the collocated state at each interval midpoint, {} spans) the joints end within {} rad of the collocated ones; the whole cycle from its start strays {:.4} rad{}, base height {:+.4} m at the end; largest Floquet multiplier {}{}",
                     c.segments,
                     c.segment_max_joint_deviation_rad.map_or_else(|| format!("- ({})", c.segment_error.clone().unwrap_or_default()), |d| format!("{d:.2e}")),
                     c.max_joint_deviation_rad,
                     c.whole_cycle_error.as_ref().map(|e| format!(" ({e})")).unwrap_or_default(),
                     c.end_height_deviation_m,
-                    c.max_floquet_multiplier.map_or_else(|| format!("- ({})", c.floquet_error.clone().unwrap_or_default()), |m| format!("{m:.3e}"))
+                    c.max_floquet_multiplier.map_or_else(|| format!("- ({})", c.floquet_error.clone().unwrap_or_default()), |m| format!("{m:.3e}")),
+                    c.growth_summary().map(|g| format!("; fastest divergence {g}")).unwrap_or_default()
                 );
                 r.max_floquet_multiplier = c.max_floquet_multiplier;
                 r.simulated_max_joint_deviation_rad = Some(c.max_joint_deviation_rad);

@@ -296,11 +296,12 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     let (simulation, simulation_error) = match simulate(&sol) {
         Ok(c) => {
             log(&format!(
-                "    span by span within {} rad of the collocated cycle; whole cycle within {:.4} rad{}; largest Floquet multiplier {}",
+                "    span by span within {} rad of the collocated cycle; whole cycle within {:.4} rad{}; largest Floquet multiplier {}{}",
                 fmt_sci(c.segment_max_joint_deviation_rad),
                 c.max_joint_deviation_rad,
                 c.whole_cycle_error.as_ref().map(|e| format!(" ({e})")).unwrap_or_default(),
-                c.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}"))
+                c.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}")),
+                c.growth_summary().map(|g| format!("; fastest divergence {g}")).unwrap_or_default()
             ));
             (Some(c), None)
         }
@@ -518,6 +519,9 @@ pub fn markdown(r: &DemoReport) -> String {
                 c.end_height_deviation_m
             ));
             w(format!("- largest Floquet multiplier of the cycle map (product of the spans' transition matrices): **{}** (above 1: the open-loop gait is unstable and needs the feedback of the controller; the paper's trots had 664 and 630, and a value orders of magnitude above those means that open-loop deviations grow far faster in this model: BENCHMARKS.md, \"Floquet multipliers by multiple shooting\"){}.", fmt_sci(c.max_floquet_multiplier), c.floquet_error.as_ref().map(|e| format!(" — {e}")).unwrap_or_default()));
+            if let Some(g) = c.growth_summary() {
+                w(format!("- what diverges: the fastest local growth along the cycle is {g}. A stance knee with its hip flexion is a nearly straight stance leg buckling under the robot's weight: with the torques fixed only the light leg's inertia resists (`optimize::replay`), so the legs, not the torso, set the multiplier; the controller's joint feedback removes that mode."));
+            }
             w(format!("- min S_H of the simulated cycle: {} kg·m²/s.", fmt_opt(c.min_s_h_simulated, 4)));
         }
         (None, Some(e)) => w(format!("The simulation failed: {e}")),
@@ -565,4 +569,33 @@ pub fn markdown(r: &DemoReport) -> String {
         r.stage_seconds[0], r.stage_seconds[1], r.stage_seconds[2], r.stage_seconds[3]
     ));
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ShippedSolution;
+
+    /// `solution.json` gives back the very variables it was written from, bit
+    /// for bit: a `--warm` start of the same problem then starts where the
+    /// solve ended (serde_json's `float_roundtrip`; its default parser is off
+    /// by up to an ulp).
+    #[test]
+    fn a_solution_file_round_trips_its_floats_exactly() {
+        // values spread over many binades, as variables and multipliers are
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let x: Vec<f64> = (0..4000)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let mantissa = (state >> 12) as f64 / (1u64 << 52) as f64;
+                let exponent = (state % 40) as i32 - 20;
+                (1.0 + mantissa) * 2f64.powi(exponent) * if state & 1 == 0 { 1.0 } else { -1.0 }
+            })
+            .collect();
+        let file = ShippedSolution { generator: "test".into(), problem: "p".into(), variables: x.len(), x: x.clone(), fracs: vec![], multipliers: None };
+        let back: ShippedSolution = serde_json::from_str(&serde_json::to_string(&file).unwrap()).unwrap();
+        let differing = x.iter().zip(&back.x).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert_eq!(differing, 0, "{differing} of {} values changed in the round trip", x.len());
+    }
 }

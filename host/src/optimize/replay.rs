@@ -20,6 +20,24 @@
 //!   states projected onto the stance contacts). One cycle of an unstable
 //!   gait magnifies any finite-difference step out of the linear range (the
 //!   biped walks grow ~2.7× per interval), the short spans do not.
+//!
+//! Why the multipliers are so large (10¹⁵–10²⁶, the paper's trots 664 and
+//! 630): each span's own spectral radius gives a local growth rate
+//! ([`SimCheck::max_growth_rate_per_s`]), and along these cycles it is
+//! nearly constant, its mode ([`SimCheck::growth_mode`]) a stance leg's knee
+//! with its hip flexion. The energy-optimal gaits stand on nearly straight
+//! knees (the shipped trot 0.01–0.04 rad), where the leg's jacobian is
+//! singular: bending the knee by `δk` while the thigh turns by
+//! `δk·l₂/(l₁+l₂)` keeps foot and hip in place to first order, so only the
+//! leg's own inertia `I = I_thigh,hip a² + I_shank,foot b²` (`a = l₂/(l₁+l₂)`,
+//! `b = l₁/(l₁+l₂)`) resists, and under the axial load `F` with the torques
+//! fixed (open loop) the motion has the negative stiffness
+//! `k = F l₁l₂/(l₁+l₂)`: it buckles at `√(k/I)`. For the trot that is
+//! 87.6 and 77.1 /s for its two stance legs against 87.0 and 76.4 /s in the
+//! simulator's span matrix (`tests/tests/optimize_replay.rs`); for the
+//! 20 m/min biped walk (F = its weight) 28.9 /s against 28.5–29.2 /s. The
+//! torso's own modes are far slower (trot 13, 9, 6 /s; biped 7.2 and
+//! 2.8 /s): the legs, not the body, set the multiplier.
 
 use serde::Serialize;
 
@@ -47,6 +65,21 @@ pub struct SimCheck {
     pub max_floquet_multiplier: Option<f64>,
     /// Why the Floquet analysis failed, if it did.
     pub floquet_error: Option<String>,
+    /// The fastest local divergence along the cycle (1/s): the largest
+    /// `ln ρ(Φ_k) / h_k` over the spans that keep their contacts (those
+    /// across an impact are left out), `Φ_k` a span's transition matrix and
+    /// `h_k` its length. The multiplier is roughly `exp` of this rate's
+    /// integral over the cycle, so it says how fast the open-loop gait leaves
+    /// its plan, and [`Self::growth_mode`] says what diverges.
+    pub max_growth_rate_per_s: Option<f64>,
+    /// Start of the span with that rate (s into the cycle).
+    pub growth_time_s: Option<f64>,
+    /// The coordinates that carry that span's dominant mode: the velocities
+    /// with the largest components of its eigenvector (power iteration),
+    /// largest first (at most three, each at least 0.3 of the largest), and
+    /// the component of each. A stance knee with its hip flexion is a nearly
+    /// straight stance leg buckling under its load (see the module docs).
+    pub growth_mode: Vec<(String, f64)>,
     /// Smallest S_H of the simulated cycle (kg·m²/s).
     pub min_s_h_simulated: Option<f64>,
     /// Segment replay: the largest joint difference at the end of a span
@@ -60,6 +93,16 @@ pub struct SimCheck {
     pub segment_error: Option<String>,
     /// Wall time of the simulation and the monodromy matrix (s).
     pub seconds: f64,
+}
+
+impl SimCheck {
+    /// The fastest local divergence in words: `87.0 /s at t = 0.028 s, in
+    /// FL_KNEE, FL_HIP[1]`, if the span replay ran.
+    pub fn growth_summary(&self) -> Option<String> {
+        let rate = self.max_growth_rate_per_s?;
+        let names: Vec<&str> = self.growth_mode.iter().map(|(n, _)| n.as_str()).collect();
+        Some(format!("{rate:.1} /s at t = {:.3} s, in {}", self.growth_time_s.unwrap_or(0.0), names.join(", ")))
+    }
 }
 
 /// The simulator of a robot model.
@@ -180,15 +223,16 @@ const FD_STEP: f64 = 1e-6;
 /// The segment replay and the Floquet multiplier from its spans: the largest
 /// joint and base differences at the span ends, the spans, and the largest
 /// multiplier.
-fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<(f64, f64, usize, f64)> {
+fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<Shooting> {
     let s = &*sol.tr.s;
     let nv = s.model.nv();
     // the base position coordinates: x, z in the sagittal plane; x, y, z in 3-D
     let base = if s.contact_axes.len() == 2 { 0..2 } else { 0..3 };
     let (mut dj, mut db): (f64, f64) = (0.0, 0.0);
     let mut phi = nalgebra::DMatrix::<f64>::identity(2 * nv, 2 * nv);
+    let mut fastest: Option<(f64, f64, nalgebra::DMatrix<f64>)> = None;
     let all = spans(sol, period)?;
-    for sp in &all {
+    for (i, sp) in all.iter().enumerate() {
         let (step, q1) = span_matrix(sim, &s.model, sp)?;
         let qb = &sp.5;
         for &j in &s.actuated {
@@ -197,9 +241,92 @@ fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<
         for j in base.clone() {
             db = db.max((q1[j] - qb[j]).abs());
         }
+        // spans across a contact change (their impacts) are left out: the
+        // rate is the smooth dynamics' own
+        let smooth = all.get((i + 1) % all.len()).is_some_and(|next| next.3 == sp.3);
+        let rate = max_floquet_multiplier(&step).ln() / sp.4;
+        if smooth && rate.is_finite() && fastest.as_ref().is_none_or(|f| rate > f.0) {
+            fastest = Some((rate, sp.0, step.clone()));
+        }
         phi = step * phi;
     }
-    Ok((dj, db, all.len(), max_floquet_multiplier(&phi)))
+    let growth = fastest.map(|(rate, t, step)| (rate, t, dominant_coordinates(s, &step)));
+    Ok(Shooting { joint: dj, base: db, spans: all.len(), multiplier: max_floquet_multiplier(&phi), growth })
+}
+
+/// What [`shooting`] finds: the largest span-end differences (joints, rad;
+/// base, m), the spans, the largest Floquet multiplier, and the fastest
+/// span's growth rate (1/s), start (s) and mode.
+struct Shooting {
+    joint: f64,
+    base: f64,
+    spans: usize,
+    multiplier: f64,
+    growth: Option<(f64, f64, Vec<(String, f64)>)>,
+}
+
+/// The velocity coordinates of the dominant mode of a transition matrix
+/// (power iteration from a uniform start, normalized to a largest velocity
+/// component of 1): at most three, each at least 0.3, by name.
+fn dominant_coordinates(s: &super::Setup, phi: &nalgebra::DMatrix<f64>) -> Vec<(String, f64)> {
+    let nv = s.model.nv();
+    let root_nv = nv - s.actuated.len();
+    let mut v = nalgebra::DVector::<f64>::from_element(2 * nv, 1.0);
+    for _ in 0..POWER_STEPS {
+        let w = phi * &v;
+        let top = w.amax();
+        if !(top > 0.0 && top.is_finite()) {
+            return Vec::new();
+        }
+        v = w / top;
+    }
+    let vel: Vec<f64> = (0..nv).map(|i| v[nv + i]).collect();
+    let top = vel.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if top <= 0.0 {
+        return Vec::new();
+    }
+    let mut order: Vec<usize> = (0..nv).collect();
+    order.sort_by(|&a, &b| vel[b].abs().total_cmp(&vel[a].abs()));
+    order
+        .into_iter()
+        .take(3)
+        .filter(|&i| vel[i].abs() >= 0.3 * top)
+        .map(|i| {
+            let name = if i < root_nv { format!("base[{i}]") } else { s.actuated_names.get(i - root_nv).cloned().unwrap_or_else(|| format!("v[{i}]")) };
+            (name, vel[i] / top)
+        })
+        .collect()
+}
+
+/// Power iterations of [`dominant_coordinates`]: the trot's two stance legs
+/// grow at 87 and 76 /s, a ratio of 1.14 per 18.5 ms span, so 200 steps
+/// leave the second mode below 10⁻¹¹.
+const POWER_STEPS: usize = 200;
+
+/// One span's transition matrix about the collocated cycle.
+#[derive(Debug, Clone)]
+pub struct SpanTransition {
+    /// Start time in the cycle (s).
+    pub t: f64,
+    /// Length (s).
+    pub h: f64,
+    /// Stance feet at the start (indices into the problem's feet).
+    pub stance: Vec<usize>,
+    /// `∂x(t + h)/∂x(t)`, `2nv × 2nv`, tangent coordinates `[δq; δv]`.
+    pub phi: nalgebra::DMatrix<f64>,
+}
+
+/// The transition matrices of every span of the full cycle, in time order:
+/// their product (last first) is the monodromy matrix of [`simulate`]. Each
+/// span's own spectral radius `ρ` gives the local growth rate `ln ρ / h`
+/// (1/s) along the cycle, which says where an open-loop gait diverges.
+pub fn span_transitions(sol: &Solution) -> anyhow::Result<Vec<SpanTransition>> {
+    let s = &*sol.tr.s;
+    let (mut sim, _, period) = replay_simulator(sol)?;
+    spans(sol, period)?
+        .iter()
+        .map(|sp| Ok(SpanTransition { t: sp.0, h: sp.4, stance: sp.3.clone(), phi: span_matrix(&mut sim, &s.model, sp)?.0 }))
+        .collect()
 }
 
 /// The transition matrix over the first `count` spans of the cycle two ways:
@@ -261,9 +388,9 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let end_dz = sim.q()[zi] - q0[zi];
     let kinds = vec![ContactKind::Point; s.feet.len()];
     let ix = crate::sim::indices::indices(&s.model, &traj, &kinds, 0.0, DEFAULT_V_TIP_MAX);
-    let (seg, mult, segment_error, floquet_error) = match shooting(sol, &mut sim, period) {
-        Ok((dj, db, n, m)) => (Some((dj, db, n)), Some(m), None, None),
-        Err(e) => (None, None, Some(e.to_string()), Some(format!("segment replay failed: {e}"))),
+    let (seg, mult, growth, segment_error, floquet_error) = match shooting(sol, &mut sim, period) {
+        Ok(r) => (Some((r.joint, r.base, r.spans)), Some(r.multiplier), r.growth, None, None),
+        Err(e) => (None, None, None, Some(e.to_string()), Some(format!("segment replay failed: {e}"))),
     };
     Ok(SimCheck {
         period_s: period,
@@ -272,6 +399,9 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
         whole_cycle_error,
         max_floquet_multiplier: mult,
         floquet_error,
+        max_growth_rate_per_s: growth.as_ref().map(|g| g.0),
+        growth_time_s: growth.as_ref().map(|g| g.1),
+        growth_mode: growth.map(|g| g.2).unwrap_or_default(),
         min_s_h_simulated: ix.s_h_min.map(|(v, _)| v),
         segment_max_joint_deviation_rad: seg.map(|s| s.0),
         segment_max_base_deviation_m: seg.map(|s| s.1),
