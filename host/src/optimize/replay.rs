@@ -250,7 +250,8 @@ fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<
         }
         phi = step * phi;
     }
-    let growth = fastest.map(|(rate, t, step)| (rate, t, dominant_coordinates(s, &step)));
+    let root_nv = nv - s.actuated.len();
+    let growth = fastest.map(|(rate, t, step)| (rate, t, dominant_coordinates(&s.actuated_names, root_nv, &step)));
     Ok(Shooting { joint: dj, base: db, spans: all.len(), multiplier: max_floquet_multiplier(&phi), growth })
 }
 
@@ -266,11 +267,12 @@ struct Shooting {
 }
 
 /// The velocity coordinates of the dominant mode of a transition matrix
-/// (power iteration from a uniform start, normalized to a largest velocity
-/// component of 1): at most three, each at least 0.3, by name.
-fn dominant_coordinates(s: &super::Setup, phi: &nalgebra::DMatrix<f64>) -> Vec<(String, f64)> {
-    let nv = s.model.nv();
-    let root_nv = nv - s.actuated.len();
+/// `phi` (`2nv × 2nv`, tangent `[δq; δv]`; power iteration from a uniform
+/// start, normalized to a largest velocity component of 1): at most three,
+/// each at least 0.3, named `base[i]` for the first `root_nv` and by
+/// `joint_names` after them.
+fn dominant_coordinates(joint_names: &[String], root_nv: usize, phi: &nalgebra::DMatrix<f64>) -> Vec<(String, f64)> {
+    let nv = phi.nrows() / 2;
     let mut v = nalgebra::DVector::<f64>::from_element(2 * nv, 1.0);
     for _ in 0..POWER_STEPS {
         let w = phi * &v;
@@ -292,7 +294,7 @@ fn dominant_coordinates(s: &super::Setup, phi: &nalgebra::DMatrix<f64>) -> Vec<(
         .take(3)
         .filter(|&i| vel[i].abs() >= 0.3 * top)
         .map(|i| {
-            let name = if i < root_nv { format!("base[{i}]") } else { s.actuated_names.get(i - root_nv).cloned().unwrap_or_else(|| format!("v[{i}]")) };
+            let name = if i < root_nv { format!("base[{i}]") } else { joint_names.get(i - root_nv).cloned().unwrap_or_else(|| format!("v[{i}]")) };
             (name, vel[i] / top)
         })
         .collect()
@@ -409,4 +411,34 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
         segment_error,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dominant_coordinates;
+    use nalgebra::DMatrix;
+
+    /// The dominant mode of a transition matrix is found and named: one base
+    /// coordinate and two joints, the largest eigenvalue (3) with the
+    /// eigenvector `δv = (0, 1, −0.5)` (the joints), a slower mode (2) along
+    /// the base's velocity.
+    #[test]
+    fn the_dominant_mode_is_named_by_its_velocities() {
+        let nv = 3;
+        // columns of t: the eigenvectors; d: their eigenvalues
+        let mut t = DMatrix::<f64>::identity(2 * nv, 2 * nv);
+        t[(nv + 1, nv + 1)] = 1.0;
+        t[(nv + 2, nv + 1)] = -0.5;
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![0.5, 0.5, 0.5, 2.0, 3.0, 0.5]));
+        let phi = &t * d * t.clone().try_inverse().expect("invertible");
+        let names = vec!["HIP".to_string(), "KNEE".to_string()];
+        let mode = dominant_coordinates(&names, 1, &phi);
+        assert_eq!(mode.len(), 2, "{mode:?}");
+        assert_eq!(mode[0].0, "HIP");
+        assert!((mode[0].1 - 1.0).abs() < 1e-9);
+        assert_eq!(mode[1].0, "KNEE");
+        assert!((mode[1].1 + 0.5).abs() < 1e-9, "{mode:?}");
+        // a zero matrix has no mode
+        assert!(dominant_coordinates(&names, 1, &DMatrix::zeros(6, 6)).is_empty());
+    }
 }
