@@ -77,7 +77,8 @@ pub struct SimCheck {
     /// The coordinates that carry that span's dominant mode: the velocities
     /// with the largest components of its eigenvector (power iteration),
     /// largest first (at most three, each at least 0.3 of the largest), and
-    /// the component of each. A stance knee with its hip flexion is a nearly
+    /// the component of each (the largest +1; a negative one moves the other
+    /// way). A stance knee with its hip flexion is a nearly
     /// straight stance leg buckling under its load (see the module docs).
     pub growth_mode: Vec<(String, f64)>,
     /// Smallest S_H of the simulated cycle (kg·m²/s).
@@ -283,16 +284,18 @@ fn dominant_coordinates(joint_names: &[String], root_nv: usize, phi: &nalgebra::
         v = w / top;
     }
     let vel: Vec<f64> = (0..nv).map(|i| v[nv + i]).collect();
-    let top = vel.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    if top <= 0.0 {
-        return Vec::new();
-    }
     let mut order: Vec<usize> = (0..nv).collect();
     order.sort_by(|&a, &b| vel[b].abs().total_cmp(&vel[a].abs()));
+    // signed, so that the largest component is +1 and the others' signs
+    // say which way they move with it
+    let top = match order.first() {
+        Some(&i) if vel[i] != 0.0 => vel[i],
+        _ => return Vec::new(),
+    };
     order
         .into_iter()
         .take(3)
-        .filter(|&i| vel[i].abs() >= 0.3 * top)
+        .filter(|&i| vel[i].abs() >= 0.3 * top.abs())
         .map(|i| {
             let name = if i < root_nv { format!("base[{i}]") } else { joint_names.get(i - root_nv).cloned().unwrap_or_else(|| format!("v[{i}]")) };
             (name, vel[i] / top)
@@ -438,6 +441,9 @@ mod tests {
         assert!((mode[0].1 - 1.0).abs() < 1e-9);
         assert_eq!(mode[1].0, "KNEE");
         assert!((mode[1].1 + 0.5).abs() < 1e-9, "{mode:?}");
+        // the sign of the eigenvector does not matter: the largest is +1
+        let flipped = dominant_coordinates(&names, 1, &(&phi * -1.0));
+        assert!((flipped[0].1 - 1.0).abs() < 1e-9 && (flipped[1].1 + 0.5).abs() < 1e-9, "{flipped:?}");
         // a zero matrix has no mode
         assert!(dominant_coordinates(&names, 1, &DMatrix::zeros(6, 6)).is_empty());
     }
