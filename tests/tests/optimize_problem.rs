@@ -32,6 +32,11 @@ fn unknown_field_is_named() {
     let text = EXAMPLES[0].replace("friction = 0.8", "friction = -1.0");
     let e = GaitProblem::from_toml(&text, "bad.toml").unwrap_err().to_string();
     assert!(e.contains("contact.friction"), "{e}");
+    for bad in ["0.0", "-0.001", "nan", "inf"] {
+        let text = EXAMPLES[0].replace("friction = 0.8", &format!("friction = 0.8\nmax_slide = {bad}"));
+        let e = GaitProblem::from_toml(&text, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains("contact.max_slide"), "{bad}: {e}");
+    }
     let text = EXAMPLES[0].replace("stance = [\"left_foot\"]", "stance = [\"left_hand\"]");
     let e = GaitProblem::from_toml(&text, "bad.toml").unwrap_err().to_string();
     assert!(e.contains("phases[0].stance") && e.contains("left_hand"), "{e}");

@@ -230,3 +230,25 @@ fn torque_unit_is_checked_and_scales_the_controls() {
     }
     assert!(torques[0].iter().any(|u| u.abs() > 1e-3), "the guess holds the robot up: {:?}", torques[0]);
 }
+
+/// A full-cycle 3-D gait can be shifted sideways at no cost, so its base's
+/// lateral position is pinned at the start, as its forward one is; a half
+/// cycle's mirror map (`y → −y`) already fixes it, so it stays free there.
+#[test]
+fn a_full_cycle_pins_the_lateral_position_at_the_start() {
+    for (name, text) in EXAMPLES {
+        let p = GaitProblem::from_toml(text, name).unwrap();
+        let tr = transcribe(&p);
+        let s = &tr.s;
+        let y0 = tr.phases[0].q(0) + 1;
+        let y1 = tr.phases[0].q(2) + 1;
+        let full = p.periodicity.kind == strider_host::optimize::problem::PeriodKind::Full;
+        assert_eq!(s.y_index, full.then_some(1), "{name}");
+        if full {
+            assert_eq!((tr.xl[y0], tr.xu[y0]), (0.0, 0.0), "{name}: y at the start");
+        } else {
+            assert!(tr.xl[y0] < -1.0 && tr.xu[y0] > 1.0, "{name}: y at the start is free");
+        }
+        assert!(tr.xl[y1] < -1.0 && tr.xu[y1] > 1.0, "{name}: y later is free");
+    }
+}

@@ -212,3 +212,93 @@ fn trot_nlp_size_at_44_grid_points() {
     assert_eq!(sizes[0].0 - sizes[1].0, 87 * (3 * 6 + 6) - 4);
 }
 
+
+/// `contact.max_slide`: the full DAE with a bound on how far its stance
+/// feet slide within a phase. An expanded reduced point (whose feet stay at
+/// their contact points exactly) meets it with the rows at their maximum, 1;
+/// moved off it, the feet slide and the rows fall; the rows' Jacobian and
+/// their Hessian terms match finite differences.
+#[test]
+fn the_stance_slide_rows_vanish_on_a_reduced_point_and_match_finite_differences() {
+    let (_, _, red, xr) = pair(8);
+    let (_, xe) = reduced::expand(&red, &xr);
+    let mut ph = amble(8, false);
+    let max_slide = 0.002;
+    ph.contact.max_slide = Some(max_slide);
+    let sh = Arc::new(Setup::new(&ph).unwrap());
+    let tr = Transcription::new(sh, &guess::uniform(&[1.0; 4], 8));
+    assert_eq!(tr.n, xe.len(), "the bound adds rows, not variables");
+    let slide: Vec<usize> = (0..tr.m()).filter(|&r| tr.row_name(r).contains("stance-foot slide")).collect();
+    assert_eq!(slide.len(), 4 * 2 * 2, "4 phases × 2 later grid points × 2 feet");
+    let e = tr.eval(&xe, false).clone();
+    let worst = slide.iter().fold(0.0f64, |a, &r| a.max((e.g[r] - 1.0).abs()));
+    assert!(worst < 1e-9, "held feet: rows differ from 1 by {worst:e}");
+    // the heuristic guess holds its feet too; moved off it (every variable
+    // by up to 0.01), they slide, and the rows see it
+    let pf = amble(8, false);
+    let xh = guess::heuristic(&tr, &guess::GuessParams { step_length: pf.guess.step_length, crouch: pf.guess.crouch });
+    assert!(slide.iter().all(|&r| (tr.eval(&xh, false).g[r] - 1.0).abs() < 1e-9), "the guess holds its feet");
+    let xg: Vec<f64> = xh.iter().enumerate().map(|(i, v)| v + 0.01 * (1.3 * i as f64).sin()).collect();
+    let eg = tr.eval(&xg, false).clone();
+    assert!(slide.iter().any(|&r| eg.g[r] < 0.0), "a foot slid further than {max_slide} m");
+    // Jacobian of the rows against central differences there
+    let is_slide: Vec<bool> = (0..tr.m()).map(|r| slide.contains(&r)).collect();
+    let eg = tr.eval(&xg, true).clone();
+    let mut dense = std::collections::HashMap::new();
+    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
+        if is_slide[r] {
+            *dense.entry((r, c)).or_insert(0.0) += eg.jac[k];
+        }
+    }
+    let cols: std::collections::BTreeSet<usize> = dense.keys().map(|&(_, c)| c).collect();
+    let mut worst: f64 = 0.0;
+    for &c in &cols {
+        let h = 1e-6 * (1.0 + xg[c].abs());
+        let mut xp = xg.clone();
+        xp[c] += h;
+        let mut xm = xg.clone();
+        xm[c] -= h;
+        let gp = tr.eval(&xp, false).g.clone();
+        let gm = tr.eval(&xm, false).g.clone();
+        for &r in &slide {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            let ad = dense.get(&(r, c)).copied().unwrap_or(0.0);
+            let err = (fd - ad).abs() / (1.0 + fd.abs());
+            assert!(err < 1e-6, "d g[{r}] ({}) / d x[{c}]: fd {fd} vs ad {ad}", tr.row_name(r));
+            worst = worst.max(err);
+        }
+    }
+    assert!(cols.len() > 100 && dense.values().any(|v| v.abs() > 1.0));
+    eprintln!("slide rows: jacobian vs central differences over {} columns, worst {worst:.2e}", cols.len());
+    // their Hessian terms (multipliers on the slide rows only)
+    let lam: Vec<f64> = (0..tr.m()).map(|r| if is_slide[r] { 1.0 + (r % 7) as f64 } else { 0.0 }).collect();
+    let mut hv = vec![0.0; tr.hrow.len()];
+    tr.hessian(&xg, 0.0, &lam, &mut hv);
+    let n = tr.n;
+    let mut hd = std::collections::HashMap::new();
+    for (k, (&r, &c)) in tr.hrow.iter().zip(&tr.hcol).enumerate() {
+        *hd.entry((r, c)).or_insert(0.0) += hv[k];
+        if r != c {
+            *hd.entry((c, r)).or_insert(0.0) += hv[k];
+        }
+    }
+    let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
+    for &c in cols.iter().step_by(2) {
+        let h = 1e-5 * (1.0 + xg[c].abs());
+        let mut xp = xg.clone();
+        xp[c] += h;
+        let mut xm = xg.clone();
+        xm[c] -= h;
+        let (gp, gm) = (lagrangian_gradient(&tr, &xp, 0.0, &lam), lagrangian_gradient(&tr, &xm, 0.0, &lam));
+        for r in 0..n {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            let ad = hd.get(&(r, c)).copied().unwrap_or(0.0);
+            let err = (fd - ad).abs() / (1.0 + fd.abs());
+            assert!(err < 1e-5, "H[{r}][{c}]: fd {fd} vs exact {ad}");
+            worst = worst.max(err);
+            scale = scale.max(ad.abs());
+        }
+    }
+    assert!(scale > 1.0, "a Hessian that is not trivially zero ({scale})");
+    eprintln!("slide rows: hessian vs central differences, worst {worst:.2e}");
+}

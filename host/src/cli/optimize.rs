@@ -140,6 +140,7 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
         "{}: {} in {} iterations, {:.3} s; objective {:.6}, max violation {:.1e}; speed {:.4} m/s, step {:.4} m, period {:.4} s, {:.3} J/m",
         name, r.status, r.iterations, r.solve_seconds, r.objective, r.max_violation, r.speed_mps, r.step_length_m, r.period_s, r.energy_per_meter
     );
+    println!("stance feet slide by up to {:.2} mm within their phases (the collocation error of the contact)", 1e3 * r.max_stance_drift_m);
     if !r.violated.is_empty() {
         println!("constraints not met:");
         for (n, v) in &r.violated {

@@ -487,6 +487,46 @@ impl Func for StartFn {
     }
 }
 
+/// The slide bound of the stance feet (`contact.max_slide`): inputs
+/// `[q₀, q_k]` (the phase's first point and a later grid point), outputs per
+/// foot of `feet` the dimensionless `1 − |p_f(q_k) − p_f(q₀)|² / max_slide²`
+/// (`≥ 0`: the foot within `max_slide` of where the phase started; the
+/// distance along the contact axes).
+#[derive(Clone)]
+pub struct SlideFn {
+    /// The problem.
+    pub s: Arc<Setup>,
+    /// The stance feet.
+    pub feet: Vec<usize>,
+    /// The bound, m.
+    pub max_slide: f64,
+}
+
+impl Func for SlideFn {
+    fn n_in(&self) -> usize {
+        2 * self.s.model.nv()
+    }
+    fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
+        let s = &self.s;
+        let (model, data) = (&ws.model, &mut *ws.data);
+        let nv = model.nv();
+        let _ = forward_kinematics(model, data, &z[..nv], None, None);
+        let p0: Vec<Vec3<T>> =
+            self.feet.iter().map(|&f| frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans).unwrap_or(Vec3::zeros())).collect();
+        let _ = forward_kinematics(model, data, &z[nv..2 * nv], None, None);
+        let inv2 = T::from_f64(1.0 / (self.max_slide * self.max_slide));
+        for (p0, &f) in p0.iter().zip(&self.feet) {
+            let p = frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans).unwrap_or(Vec3::zeros());
+            let mut d2 = T::zero();
+            for &ax in &s.contact_axes {
+                let d = p.get(ax) - p0.get(ax);
+                d2 += d * d;
+            }
+            out.push(T::one() - d2 * inv2);
+        }
+    }
+}
+
 /// The impact (eq. 7): inputs `[q, v⁻, v⁺, Λ]`, outputs `M(q)(v⁺ − v⁻) − Jᵀ Λ`.
 #[derive(Clone)]
 pub struct ImpactFn {

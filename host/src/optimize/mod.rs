@@ -323,14 +323,32 @@ fn same_problem(a: &Transcription, b: &Transcription, x: &[f64]) -> bool {
 fn start_on(s: &Arc<Setup>, fracs: &[Vec<f64>], make: impl FnOnce(&Transcription) -> Vec<f64>) -> (Transcription, Vec<f64>) {
     if s.reduced.is_some() {
         let full = Transcription::new(Arc::new(s.full()), fracs);
-        let xf = make(&full);
+        let mut xf = make(&full);
+        centre_laterally(&full, &mut xf);
         let red = Transcription::new(s.clone(), fracs);
         let x = reduced::restrict(&full, &xf, &red);
         (red, x)
     } else {
         let tr = Transcription::new(s.clone(), fracs);
-        let x = make(&tr);
+        let mut x = make(&tr);
+        centre_laterally(&tr, &mut x);
         (tr, x)
+    }
+}
+
+/// Shift `x`, a point of the full DAE transcription `tr`, sideways so that
+/// the base starts at y = 0, where the transcription pins it
+/// ([`Setup::y_index`]): a start from a solution made without the pin (or
+/// of another problem) keeps its gait, only its lateral position changes.
+fn centre_laterally(tr: &Transcription, x: &mut [f64]) {
+    let Some(iy) = tr.s.y_index else { return };
+    let Some(y0) = tr.phases.first().and_then(|pv| x.get(pv.q(0) + iy)).copied() else { return };
+    for pv in &tr.phases {
+        for j in 0..=2 * pv.n {
+            if let Some(y) = x.get_mut(pv.q(j) + iy) {
+                *y -= y0;
+            }
+        }
     }
 }
 
@@ -354,5 +372,36 @@ impl NlpSize {
     pub fn of(tr: &Transcription) -> Self {
         let (eq, ineq) = tr.counts();
         NlpSize { variables: tr.n, equality_constraints: eq, inequality_constraints: ineq, jacobian_nonzeros: tr.jrow.len(), reduced: tr.s.reduced.is_some() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_start_shifted_sideways_is_centred_on_the_pin() {
+        let text = include_str!("../../../examples/quadruped-amble.toml");
+        let mut p = GaitProblem::from_toml(text, "quadruped-amble.toml").unwrap();
+        p.grid.intervals = 8;
+        let s = Arc::new(Setup::new(&p).unwrap());
+        let fr = guess::uniform(&[1.0; 4], 8);
+        let gp = guess::GuessParams { step_length: p.guess.step_length, crouch: p.guess.crouch };
+        let (tr, x) = start_on(&s, &fr, |t| guess::heuristic(t, &gp));
+        let iy = s.y_index.unwrap();
+        assert_eq!(x[tr.phases[0].q(0) + iy], 0.0);
+        // the same guess 3 m to the side (a solution that wandered there)
+        let (_, shifted) = start_on(&s, &fr, |t| {
+            let mut x = guess::heuristic(t, &gp);
+            for pv in &t.phases {
+                for j in 0..=2 * pv.n {
+                    x[pv.q(j) + iy] += 3.0;
+                }
+            }
+            x
+        });
+        let d = x.iter().zip(&shifted).fold(0.0f64, |a, (u, v)| a.max((u - v).abs()));
+        assert!(d < 1e-12, "centred start differs by {d}");
+        assert!(shifted.iter().zip(&tr.xl).zip(&tr.xu).all(|((v, l), u)| v >= l && v <= u));
     }
 }

@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::{Solution, Stage};
 use crate::gait::{GaitTable, HostSample, JointSpec};
 use strider_firmware::dynamics::{forward_kinematics, frame_placement};
+use strider_firmware::spatial::Vec3;
 
 /// The report of one optimization (`report.json`).
 #[derive(Debug, Clone, Serialize)]
@@ -66,6 +67,14 @@ pub struct Report {
     pub hip_amplitude_m: f64,
     /// Peak-to-peak vertical motion of each knee (frames `*_shank`) (m).
     pub knee_amplitude_m: Vec<(String, f64)>,
+    /// The largest distance a stance foot moves from where its phase
+    /// started, over the collocation points of the phase (m). The full DAE
+    /// holds a stance foot at the acceleration level at every point and at
+    /// the position and velocity level only at the phase start (Sect. 4.1),
+    /// so its feet may slide by the collocation error: this measures how
+    /// far, and so how fine the grid is. The reduced dynamics holds each
+    /// foot at its contact point exactly (round-off).
+    pub max_stance_drift_m: f64,
     /// Smallest S_H over the cycle (kg·m²/s) at the grid points, `v_tip^max`
     /// = [`super::stability::DEFAULT_V_TIP_MAX`]; null for a robot that is not a quadruped.
     pub min_s_h: Option<f64>,
@@ -220,11 +229,39 @@ impl Solution {
             specific_resistance: integrals[1] / (s.mass * s.g * d),
             hip_amplitude_m: amp(&hip),
             knee_amplitude_m: knees,
+            max_stance_drift_m: self.max_stance_drift(),
             min_s_h: self.min_s_h(super::stability::DEFAULT_V_TIP_MAX),
             max_floquet_multiplier: None,
             simulated_max_joint_deviation_rad: None,
             stages: self.stages.clone(),
         }
+    }
+
+    /// [`Report::max_stance_drift_m`]: the largest distance (m) of a stance
+    /// foot from its position at its phase's first point, over the phase's
+    /// collocation points (grid points and midpoints).
+    pub fn max_stance_drift(&self) -> f64 {
+        let (tr, x) = (&self.tr, &self.x);
+        let s = &*tr.s;
+        let nv = s.model.nv();
+        let mut data = Box::new(crate::robots::RobotData::new());
+        let mut worst: f64 = 0.0;
+        for pv in &tr.phases {
+            let mut start: Vec<Option<Vec3<f64>>> = vec![None; pv.stance.len()];
+            for j in 0..=2 * pv.n {
+                let Some(q) = x.get(pv.q(j)..pv.q(j) + nv) else { continue };
+                if forward_kinematics(&s.model, &mut data, q, None, None).is_err() {
+                    continue;
+                }
+                for (&f, p0) in pv.stance.iter().zip(start.iter_mut()) {
+                    if let Ok(m) = frame_placement(&s.model, &data, s.foot_frames[f]) {
+                        let p0 = *p0.get_or_insert(m.trans);
+                        worst = worst.max((m.trans - p0).norm());
+                    }
+                }
+            }
+        }
+        worst
     }
 
     /// The gait table of the full cycle: the actuated joints' positions,

@@ -278,11 +278,23 @@ pub struct ContactSpec {
     /// Friction coefficient μ_t of eq. 5.
     #[serde(default = "default_mu")]
     pub friction: f64,
+    /// The largest distance (m) a stance foot may move from where its phase
+    /// started, at each later grid point of the phase (full DAE only; a
+    /// path constraint `1 − |p_f(q_k) − p_f(q₀)|² / max_slide² ≥ 0`).
+    /// Sect. 4.1 holds a stance foot at the acceleration level at every
+    /// point and at the position and velocity level at the phase start
+    /// only, so between them it may slide by the collocation error, which
+    /// an optimum on a coarse grid exploits (the report's
+    /// `max_stance_drift_m`); this bounds the slide. The reduced dynamics
+    /// holds each foot exactly. Unset (the default): no bound, the paper's
+    /// transcription.
+    #[serde(default)]
+    pub max_slide: Option<f64>,
 }
 
 impl Default for ContactSpec {
     fn default() -> Self {
-        ContactSpec { friction: default_mu() }
+        ContactSpec { friction: default_mu(), max_slide: None }
     }
 }
 
@@ -534,6 +546,11 @@ impl GaitProblem {
         }
         if !(self.contact.friction > 0.0) {
             return Err(invalid("contact.friction", "must be > 0"));
+        }
+        if let Some(m) = self.contact.max_slide {
+            if !(m > 0.0 && m.is_finite()) {
+                return Err(invalid("contact.max_slide", "must be a positive, finite length (m)"));
+            }
         }
         if !(self.clearance.height >= 0.0) {
             return Err(invalid("clearance.height", "must be >= 0"));

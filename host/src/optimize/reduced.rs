@@ -390,15 +390,25 @@ pub(crate) fn sample_state(s: &Setup, feet: &[usize]) -> (Vec<f64>, Vec<f64>) {
 /// of `full`, the full DAE transcription of the same problem on the same
 /// grid: the independent entries of every point, the contact points as the
 /// mean of the stance feet's positions over the phase, the rest copied.
+///
+/// The full DAE lets a stance foot drift within its phase (by the
+/// collocation error), so the mean can be out of the leg's reach at some
+/// point of the phase, where the inverse kinematics is undefined. Such a
+/// contact point is moved into reach ([`into_reach`]); one that every point
+/// reaches with the margin [`REACH_MARGIN`] is kept as it is, so that
+/// `restrict(expand(x)) = x`.
 pub fn restrict(full: &Transcription, xf: &[f64], red: &Transcription) -> Vec<f64> {
     let s = &*red.s;
     let nv = s.model.nv();
     let mut x = vec![0.0; red.n];
     let mut data = Box::new(RobotData::new());
+    let legs: &[LegChain<f64>] = s.reduced.as_deref().map_or(&[], |l| l.as_slice());
     for (pr, pf) in red.phases.iter().zip(&full.phases) {
         let ind = s.independent(&pr.stance);
         let n1 = ind.len();
         let mut pc = vec![0.0; 2 * pr.stance.len()];
+        // each stance leg's hip in the world frame at every point of the phase
+        let mut hips: Vec<Vec<Vec3<f64>>> = vec![Vec::with_capacity(2 * pr.n + 1); pr.stance.len()];
         for j in 0..=2 * pr.n {
             let (o, of) = (pr.q(j), pf.q(j));
             for (k, &i) in ind.iter().enumerate() {
@@ -413,6 +423,17 @@ pub fn restrict(full: &Transcription, xf: &[f64], red: &Transcription) -> Vec<f6
                     pc[2 * si] += m.trans.x / (2 * pr.n + 1) as f64;
                     pc[2 * si + 1] += m.trans.y / (2 * pr.n + 1) as f64;
                 }
+                if let (Some(leg), Some(h)) = (legs.get(f), hips.get_mut(si)) {
+                    if let Some(base) = data.o_m_i.get(leg.parent_body) {
+                        h.push(base.act_point(leg.hip));
+                    }
+                }
+            }
+        }
+        for (si, &f) in pr.stance.iter().enumerate() {
+            if let (Some(leg), Some(h)) = (legs.get(f), hips.get(si)) {
+                let c = into_reach([pc[2 * si], pc[2 * si + 1]], h, leg.thigh + leg.shank);
+                pc[2 * si..2 * si + 2].copy_from_slice(&c);
             }
         }
         if let Some(p0) = pr.pc {
@@ -421,6 +442,44 @@ pub fn restrict(full: &Transcription, xf: &[f64], red: &Transcription) -> Vec<f6
     }
     copy_shared(full, xf, red, &mut x);
     x
+}
+
+/// A contact point `c` (`x, y` on the ground, m) that a stretched leg of
+/// length `reach` (thigh + shank, m) from each of the hip positions `hips`
+/// (world frame, m) reaches: `c` itself when every hip reaches it with the
+/// margin [`REACH_MARGIN`], else `c` moved into the intersection of the
+/// discs that each hip reaches with twice that margin, by alternating
+/// projections (at most 200 sweeps; a hip higher than the leg's length
+/// is skipped: no contact point serves it). The folded-leg limit is not
+/// checked: a stance foot under its hip is far from it.
+fn into_reach(c: [f64; 2], hips: &[Vec3<f64>], reach: f64) -> [f64; 2] {
+    let dist = |c: [f64; 2], h: &Vec3<f64>| ((c[0] - h.x).powi(2) + (c[1] - h.y).powi(2) + h.z * h.z).sqrt();
+    if hips.iter().all(|h| dist(c, h) <= reach * (1.0 - REACH_MARGIN)) {
+        return c;
+    }
+    let r_max = reach * (1.0 - 2.0 * REACH_MARGIN);
+    let mut c = c;
+    for _ in 0..200 {
+        let mut moved = false;
+        for h in hips {
+            let r2 = r_max * r_max - h.z * h.z;
+            if r2 <= 0.0 {
+                continue;
+            }
+            let (dx, dy) = (c[0] - h.x, c[1] - h.y);
+            let d = (dx * dx + dy * dy).sqrt();
+            let r = r2.sqrt();
+            if d > r {
+                let k = r / d * (1.0 - 1e-12);
+                c = [h.x + dx * k, h.y + dy * k];
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    c
 }
 
 /// Copy the variables that the full and the reduced transcription of one
@@ -498,3 +557,46 @@ pub fn expand(red: &Transcription, x: &[f64]) -> (Transcription, Vec<f64>) {
     (full, xf)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dist(c: [f64; 2], h: &Vec3<f64>) -> f64 {
+        ((c[0] - h.x).powi(2) + (c[1] - h.y).powi(2) + h.z * h.z).sqrt()
+    }
+
+    #[test]
+    fn a_contact_point_in_reach_is_kept() {
+        let hips = [Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.05, 0.01, 0.1)];
+        let c = [0.02, 0.0];
+        assert_eq!(into_reach(c, &hips, 0.15), c);
+    }
+
+    #[test]
+    fn a_contact_point_out_of_reach_moves_into_every_hips_reach() {
+        // a hip moving 6 cm forward at 10 cm height, leg 0.14 m: the discs
+        // on the ground have radius 9.8 cm; a contact point 5 cm behind the
+        // first hip is 11 cm behind the last one
+        let hips: Vec<Vec3<f64>> = (0..7).map(|k| Vec3::new(0.01 * k as f64, 0.0, 0.1)).collect();
+        let reach = 0.14;
+        let c = [-0.05, 0.0];
+        assert!(dist(c, &hips[6]) > reach * (1.0 - REACH_MARGIN));
+        let p = into_reach(c, &hips, reach);
+        for h in &hips {
+            let d = dist(p, h);
+            assert!(d <= reach * (1.0 - 2.0 * REACH_MARGIN) + 1e-12, "{d} from {h:?}");
+        }
+        // moved no further than it had to: onto the last hip's disc
+        assert!((dist(p, &hips[6]) - reach * (1.0 - 2.0 * REACH_MARGIN)).abs() < 1e-9);
+        assert!(p[0] > c[0] && p[1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_hip_above_the_legs_length_is_skipped() {
+        let hips = [Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, 0.2)];
+        let p = into_reach([0.2, 0.0], &hips, 0.15);
+        assert!(dist(p, &hips[0]) <= 0.15 * (1.0 - 2.0 * REACH_MARGIN) + 1e-12);
+        assert!(p.iter().all(|x| x.is_finite()));
+    }
+}

@@ -36,6 +36,15 @@ pub struct Setup {
     pub contact_axes: Vec<usize>,
     /// Velocity index of the forward base coordinate (world x).
     pub x_index: usize,
+    /// Velocity index of the lateral base coordinate (world y) when nothing
+    /// else fixes it: a 3-D base on a full-cycle gait. The gait's cost and
+    /// constraints do not change when it is shifted sideways, so the
+    /// transcription pins it at the start (as it pins x): otherwise the NLP
+    /// has a null direction, which the solver must regularize and along
+    /// which a solve wanders (the 44-interval amble ended 52.8 m to the
+    /// side). `None` for a planar base, and for a half cycle, whose mirror
+    /// map (`y → −y`) fixes it.
+    pub y_index: Option<usize>,
     /// Velocity indices of the actuated joints, in control order.
     pub actuated: Vec<usize>,
     /// Names of the actuated joints (one per actuated dof).
@@ -74,6 +83,8 @@ pub struct Setup {
     pub power: Option<PowerLimit<f64>>,
     /// Friction coefficient.
     pub mu: f64,
+    /// `contact.max_slide` (m): the bound on a stance foot's slide within its phase.
+    pub max_slide: Option<f64>,
     /// Clearance height.
     pub clearance: f64,
     /// Fixed speed, or the bounds of a free one.
@@ -310,6 +321,7 @@ impl Setup {
             foot_frames,
             contact_axes,
             x_index,
+            y_index: (root_nv == 6 && !half).then_some(1),
             actuated,
             actuated_names,
             ankle: p.robot.ankle_torque,
@@ -329,6 +341,7 @@ impl Setup {
             line,
             power,
             mu: p.contact.friction,
+            max_slide: p.contact.max_slide,
             clearance: p.clearance.height,
             speed,
             weights: [o.joule_per_distance, o.specific_resistance, o.postural, o.min_s_h, o.torque_squared],

@@ -33,15 +33,21 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 
 use super::ad::{Ad, Ad2};
-use super::funcs::{DefectFn, ImpactFn, Kind, LinFn, PointFn, RateFn, StartFn, INTEGRANDS};
+use super::funcs::{DefectFn, SlideFn, ImpactFn, Kind, LinFn, PointFn, RateFn, StartFn, INTEGRANDS};
 use super::setup::{Setup, SpeedMode};
 
 /// Torque unit of the control variables (N·m).
 pub const U_SCALE: f64 = 50.0;
+// (the default of `solver.torque_unit`; the transcription uses `s.u_scale`)
 
 /// Bound of the J_s2 parameter `σ` (kg·m²/s).
 pub const S_H_BOUND: f64 = 1e3;
-// (the default of `solver.torque_unit`; the transcription uses `s.u_scale`)
+
+/// The bound on a reduced phase's contact point coordinates (`x, y`, m,
+/// world frame): as far as the base's own default bounds, so that a gait
+/// anywhere on the plane has its contact points inside them (the lateral
+/// position is free, and a solve can end metres from where it started).
+pub const CONTACT_POINT_BOUND: f64 = 1e3;
 
 /// Variable indices of one phase.
 #[derive(Debug, Clone)]
@@ -162,6 +168,7 @@ impl Block {
             F::Defect(_) => Some(format!("defect {nin}")),
             F::Rate(_) => Some(format!("rate {nin}")),
             F::Start(f) => Some(format!("start {:?} {:?} {nin}", f.new_feet, f.still_feet)),
+            F::Slide(f) => Some(format!("slide {:?} {nin}", f.feet)),
             F::Impact(f) => Some(format!("impact {:?} {nin}", f.feet)),
             F::Link(f) => Some(format!("link {:?} {:?} {:?} {} {} {} {nin}", f.prev, f.this, f.new_feet, f.wrap, f.mirror, f.impact)),
             F::Lin(_) => None,
@@ -174,6 +181,7 @@ enum F {
     Defect(DefectFn),
     Rate(RateFn),
     Start(StartFn),
+    Slide(SlideFn),
     Impact(ImpactFn),
     Link(super::reduced::LinkFn),
     Lin(LinFn),
@@ -186,6 +194,7 @@ macro_rules! with_f {
             F::Defect($g) => $body,
             F::Rate($g) => $body,
             F::Start($g) => $body,
+            F::Slide($g) => $body,
             F::Impact($g) => $body,
             F::Link($g) => $body,
             F::Lin($g) => $body,
@@ -289,8 +298,8 @@ impl Transcription {
             for j in 0..=2 * nint {
                 for &i in &ind {
                     let [lo, hi] = s.q_bounds[i];
-                    let fixed_x = p == 0 && j == 0 && i == s.x_index;
-                    if fixed_x {
+                    let pinned = p == 0 && j == 0 && (i == s.x_index || Some(i) == s.y_index);
+                    if pinned {
                         push(&mut n, 0.0, 0.0);
                     } else {
                         push(&mut n, lo, hi);
@@ -336,7 +345,7 @@ impl Transcription {
             let pc = if red && !ph.stance.is_empty() {
                 let first = n;
                 for _ in 0..2 * ph.stance.len() {
-                    push(&mut n, -10.0, 10.0);
+                    push(&mut n, -CONTACT_POINT_BOUND, CONTACT_POINT_BOUND);
                 }
                 Some(first)
             } else {
@@ -441,6 +450,17 @@ impl Transcription {
                     b.center = Some(c);
                 }
                 blocks.push(b);
+            }
+            if let (Some(max_slide), false, false) = (s.max_slide, red, pv.stance.is_empty()) {
+                // `contact.max_slide`: each stance foot near where it was at
+                // the phase's first point, at every later grid point
+                for j in (2..=2 * pv.n).step_by(2) {
+                    let mut inputs = range(pv.q(0), nv);
+                    inputs.extend(range(pv.q(j), nv));
+                    let f = SlideFn { s: s.clone(), feet: pv.stance.clone(), max_slide };
+                    let rows = pv.stance.len();
+                    blocks.push(Block::new(format!("{} point {j}: stance-foot slide", s.phases[p].name), F::Slide(f), inputs, vec![Kind::Ineq; rows], Vec::new()));
+                }
             }
             for k in 0..pv.n {
                 let mut inputs = Vec::new();
