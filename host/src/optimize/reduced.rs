@@ -449,9 +449,9 @@ pub fn restrict(full: &Transcription, xf: &[f64], red: &Transcription) -> Vec<f6
 /// (world frame, m) reaches: `c` itself when every hip reaches it with the
 /// margin [`REACH_MARGIN`], else `c` moved into the intersection of the
 /// discs that each hip reaches with twice that margin, by alternating
-/// projections (at most 200 sweeps; a hip higher than the leg's length
-/// is skipped: no contact point serves it). The folded-leg limit is not
-/// checked: a stance foot under its hip is far from it.
+/// projections (at most 200 sweeps; a hip higher than the leg reaches with
+/// that margin is skipped: no contact point serves it). The folded-leg
+/// limit is not checked: a stance foot under its hip is far from it.
 fn into_reach(c: [f64; 2], hips: &[Vec3<f64>], reach: f64) -> [f64; 2] {
     let dist = |c: [f64; 2], h: &Vec3<f64>| ((c[0] - h.x).powi(2) + (c[1] - h.y).powi(2) + h.z * h.z).sqrt();
     if hips.iter().all(|h| dist(c, h) <= reach * (1.0 - REACH_MARGIN)) {
