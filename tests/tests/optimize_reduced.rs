@@ -219,7 +219,7 @@ fn trot_nlp_size_at_44_grid_points() {
 /// moved off it, the feet slide and the rows fall; the rows' Jacobian and
 /// their Hessian terms match finite differences.
 #[test]
-fn the_stance_slide_rows_vanish_on_a_reduced_point_and_match_finite_differences() {
+fn the_stance_slide_rows_are_one_on_a_reduced_point_and_match_finite_differences() {
     let (_, _, red, xr) = pair(8);
     let (_, xe) = reduced::expand(&red, &xr);
     let mut ph = amble(8, false);

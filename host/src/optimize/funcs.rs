@@ -12,6 +12,8 @@
 //! * [`DefectFn`]: the Hermite-Simpson defects of one interval (separated form:
 //!   midpoint interpolation and Simpson quadrature), for `x = (q, q̇)`, `ẋ = (q̇, q̈)`.
 //! * [`StartFn`]: position and velocity of the stance feet at a phase start.
+//! * [`SlideFn`]: the bound on a stance foot's slide within its phase
+//!   (`contact.max_slide`, at the later grid points).
 //! * [`ImpactFn`]: the inelastic impact `M (q̇⁺ − q̇⁻) = Jᵀ Λ` (eq. 7).
 //! * [`RateFn`]: control-rate bounds (eq. 8).
 //! * [`LinFn`]: linear rows (continuity, periodicity eq. 2, speed).

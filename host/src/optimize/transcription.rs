@@ -33,7 +33,7 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 
 use super::ad::{Ad, Ad2};
-use super::funcs::{DefectFn, SlideFn, ImpactFn, Kind, LinFn, PointFn, RateFn, StartFn, INTEGRANDS};
+use super::funcs::{DefectFn, ImpactFn, Kind, LinFn, PointFn, RateFn, SlideFn, StartFn, INTEGRANDS};
 use super::setup::{Setup, SpeedMode};
 
 /// Torque unit of the control variables (N·m).
