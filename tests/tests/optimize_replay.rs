@@ -4,10 +4,12 @@
 //! collocated cycle to within the collocation's error; the transition
 //! matrices' product agrees with direct differences over a short horizon; the
 //! largest Floquet multiplier is finite and far above 1 (the open-loop trot is
-//! unstable, as the paper found).
+//! unstable, as the paper found); with the motors held at their voltages
+//! instead of their torques it is of the paper's order, and smaller for the
+//! stability-weighted trot (`examples/quadruped-trot-stability-demo-solution.json`).
 
-use strider_host::demo::{ShippedSolution, TROT_SOLUTION, TROT_TOML};
-use strider_host::optimize::replay::{simulate, span_product_and_direct, span_transitions};
+use strider_host::demo::{ShippedSolution, TROT_SOLUTION, TROT_TOML, WEIGHTED_SOLUTION, WEIGHTED_TOML};
+use strider_host::optimize::replay::{simulate, span_product_and_direct, span_transitions, voltage_check, Drive};
 use strider_host::optimize::{GaitProblem, Solution};
 use strider_host::sim::floquet::{floquet_multipliers, max_floquet_multiplier};
 
@@ -90,7 +92,7 @@ fn the_open_loop_trot_diverges_by_its_stance_legs_buckling() {
     let s = &*sol.tr.s;
     let m = &s.model;
     let nv = m.nv();
-    let spans = span_transitions(&sol).expect("span matrices");
+    let spans = span_transitions(&sol, Drive::Torque).expect("span matrices");
     let span = &spans[1];
     let forces = sol.contact_forces();
     let mut predicted = Vec::new();
@@ -151,4 +153,40 @@ fn the_open_loop_trot_diverges_by_its_stance_legs_buckling() {
     eprintln!("dominant mode: knee v{kv}, hip flexion / knee {ratio:.3}, largest torso velocity {base:.3}");
     assert!((0.4..0.6).contains(&ratio), "hip flexion / knee {ratio}");
     assert!(base < 0.1, "the torso moves in the mode: {base}");
+}
+
+/// With the motors held at their collocated voltages instead of their torques
+/// ([`Drive::Voltage`]) the back-EMF of the problem's motors (K = 0.01 N·m/A,
+/// R = 5 Ω, G = 100: `d = (G K)²/R = 0.2 N·m·s/rad`) damps every joint about
+/// its planned speed. Against that damping the buckling of the test above
+/// (87 /s with the torques held) no longer sets the pace: what diverges
+/// fastest is the torso, rolling and pitching over its diagonal support, and
+/// the largest multiplier falls from 10²³ to the order of the paper's (664
+/// and 630). As in the paper, the stability-weighted trot of Fig. 4 has the
+/// smaller one. Measured: energy-optimal 41.2, weighted 5.46; both 7.58 /s
+/// in base[4] and base[3]; span errors 2.6e-4 rad.
+#[test]
+fn held_motor_voltages_damp_the_buckling_and_the_weighted_trot_is_more_stable() {
+    let sh: ShippedSolution = serde_json::from_str(WEIGHTED_SOLUTION).expect("shipped solution parses");
+    let weighted = sh.solution(&GaitProblem::from_toml(WEIGHTED_TOML, "weighted").expect("problem parses")).expect("fits its problem");
+    let mut multipliers = Vec::new();
+    for (name, sol) in [("energy-optimal", shipped()), ("weighted", weighted)] {
+        let v = voltage_check(&sol);
+        eprintln!("{name}: {}", v.summary());
+        assert_eq!(v.error, None);
+        assert!((v.damping_nm_s_per_rad - 0.2).abs() < 1e-12, "{}", v.damping_nm_s_per_rad);
+        // the same cycle: along the plan the voltages give the planned
+        // torques, so the spans end within the grid's tolerance of the first
+        // test (7.0e-4 rad there)
+        let dj = v.segment_max_joint_deviation_rad.expect("span replay ran");
+        assert!(dj < 7e-4, "{name}: span error {dj:e} rad");
+        let rate = v.max_growth_rate_per_s.expect("rate");
+        assert!(rate > 0.0 && rate < 20.0, "{name}: fastest divergence {rate} /s");
+        let names: Vec<&str> = v.growth_mode.iter().map(|(n, _)| n.as_str()).collect();
+        assert!(!names.is_empty() && names.iter().all(|n| *n == "base[3]" || *n == "base[4]"), "{name}: {names:?}");
+        let m = v.max_floquet_multiplier.expect("multiplier");
+        assert!(m > 1.0 && m < 1e3, "{name}: {m}");
+        multipliers.push(m);
+    }
+    assert!(multipliers[1] < multipliers[0], "weighted {} against energy-optimal {}", multipliers[1], multipliers[0]);
 }

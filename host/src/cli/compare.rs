@@ -50,6 +50,9 @@ pub struct Row {
     pub min_s_h: Option<f64>,
     /// Largest Floquet multiplier (modulus), if `--simulate` computed it.
     pub max_floquet_multiplier: Option<f64>,
+    /// The same with the motors held at their collocated voltages
+    /// (`max_floquet_multiplier_voltage` of the report), if computed.
+    pub max_floquet_multiplier_voltage: Option<f64>,
 }
 
 fn number(v: &serde_json::Value, key: &str, dir: &Path) -> anyhow::Result<f64> {
@@ -74,6 +77,7 @@ pub fn row(dir: &Path, label: Option<&str>) -> anyhow::Result<Row> {
         energy_per_meter: number(&v, "energy_per_meter", dir)?,
         min_s_h: v.get("min_s_h").and_then(|x| x.as_f64()),
         max_floquet_multiplier: v.get("max_floquet_multiplier").and_then(|x| x.as_f64()),
+        max_floquet_multiplier_voltage: v.get("max_floquet_multiplier_voltage").and_then(|x| x.as_f64()),
     })
 }
 
@@ -81,11 +85,11 @@ pub fn row(dir: &Path, label: Option<&str>) -> anyhow::Result<Row> {
 pub fn markdown(rows: &[Row]) -> String {
     let opt = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("—".to_string(), f);
     let mut s = String::from(
-        "| gait | status | speed (m/s) | stride (m) | period (s) | J_e1 (J/m) | min S_H (kg·m²/s) | largest Floquet multiplier |\n|---|---|---|---|---|---|---|---|\n",
+        "| gait | status | speed (m/s) | stride (m) | period (s) | J_e1 (J/m) | min S_H (kg·m²/s) | largest Floquet multiplier (torques) | (motor voltages) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {:.3} | {:.4} | {:.3} | {:.4} | {} | {} |\n",
+            "| {} | {} | {:.3} | {:.4} | {:.3} | {:.4} | {} | {} | {} |\n",
             r.label,
             r.status,
             r.speed_mps,
@@ -94,6 +98,7 @@ pub fn markdown(rows: &[Row]) -> String {
             r.energy_per_meter,
             opt(r.min_s_h, &|x| format!("{x:.6}")),
             opt(r.max_floquet_multiplier, &|x| format!("{x:.3e}")),
+            opt(r.max_floquet_multiplier_voltage, &|x| format!("{x:.3e}")),
         );
     }
     if let Some(best) = rows.iter().filter(|r| r.min_s_h.is_some()).max_by(|a, b| a.min_s_h.partial_cmp(&b.min_s_h).unwrap_or(std::cmp::Ordering::Equal)) {

@@ -45,8 +45,10 @@ pub struct OptimizeArgs {
     pub perturb_size: f64,
     /// Simulate the optimized cycle open loop with its own torques in the
     /// hybrid simulator, compare it with the collocated one and compute its
-    /// largest Floquet multiplier (finite-difference monodromy matrix): into
-    /// `report.json` and `simulation.json`.
+    /// largest Floquet multiplier (finite-difference monodromy matrix); with
+    /// `actuators.motor`, the same multiplier with the motors held at their
+    /// collocated voltages (back-EMF damping): into `report.json` and
+    /// `simulation.json`.
     #[arg(long)]
     pub simulate: bool,
     /// Start from this solution file (the format of
@@ -128,6 +130,10 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
                     c.max_floquet_multiplier.map_or_else(|| format!("- ({})", c.floquet_error.clone().unwrap_or_default()), |m| format!("{m:.3e}")),
                     c.growth_summary().map(|g| format!("; fastest divergence {g}")).unwrap_or_default()
                 );
+                if let Some(vc) = &c.voltage {
+                    println!("with the motors at their collocated voltages (back-EMF damping): largest Floquet multiplier {}", vc.summary());
+                    r.max_floquet_multiplier_voltage = vc.max_floquet_multiplier;
+                }
                 r.max_floquet_multiplier = c.max_floquet_multiplier;
                 r.simulated_max_joint_deviation_rad = Some(c.max_joint_deviation_rad);
                 std::fs::write(a.out.join("simulation.json"), serde_json::to_string_pretty(&c)?)?;

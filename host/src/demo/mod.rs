@@ -310,16 +310,20 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
             (None, Some(e.to_string()))
         }
     };
-    let energy_floquet = simulation.as_ref().and_then(|c| c.max_floquet_multiplier);
+    if let Some(vc) = simulation.as_ref().and_then(|c| c.voltage.as_ref()) {
+        log(&format!("    with the motors at their collocated voltages: largest Floquet multiplier {}", vc.summary()));
+    }
+    let energy_floquet = simulation.as_ref().map(|c| (c.max_floquet_multiplier, c.voltage.as_ref().and_then(|v| v.max_floquet_multiplier))).unwrap_or_default();
     let (fig4, fig4_error) = match fig4(&o.out, energy_floquet) {
         Ok(rows) => {
             for r in &rows {
                 log(&format!(
-                    "    Fig. 4, {}: {:.4} J/m, min S_H {}, largest Floquet multiplier {}",
+                    "    Fig. 4, {}: {:.4} J/m, min S_H {}, largest Floquet multiplier {} (motor voltages held: {})",
                     r.label,
                     r.energy_per_meter,
                     r.min_s_h.map_or("-".into(), |v| format!("{v:.6}")),
-                    r.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}"))
+                    r.max_floquet_multiplier.map_or("-".into(), |m| format!("{m:.3e}")),
+                    r.max_floquet_multiplier_voltage.map_or("-".into(), |m| format!("{m:.3e}"))
                 ));
             }
             (rows, None)
@@ -388,20 +392,20 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
 /// shipped stability-weighted trot ([`WEIGHTED_SOLUTION`], simulated here
 /// for its multiplier), its outputs into `out/optimize-weighted`, the
 /// comparison (table, S_H of both over the cycle) into `out/fig4`.
-fn fig4(out: &Path, energy_floquet: Option<f64>) -> anyhow::Result<Vec<crate::cli::compare::Row>> {
+fn fig4(out: &Path, energy_floquet: (Option<f64>, Option<f64>)) -> anyhow::Result<Vec<crate::cli::compare::Row>> {
     use crate::cli::compare;
     let p = GaitProblem::from_toml(WEIGHTED_TOML, "examples/quadruped-trot-stability-demo.toml")?;
     let sh: ShippedSolution = serde_json::from_str(WEIGHTED_SOLUTION).context("examples/quadruped-trot-stability-demo-solution.json")?;
     let sol = sh.solution(&p).context("examples/quadruped-trot-stability-demo-solution.json")?;
     let dir = out.join("optimize-weighted");
     crate::cli::optimize::write_outputs(&sol, &p.name, &dir)?;
-    let floquet = simulate(&sol).ok().and_then(|c| c.max_floquet_multiplier);
+    let floquet = simulate(&sol).ok().map(|c| (c.max_floquet_multiplier, c.voltage.and_then(|v| v.max_floquet_multiplier))).unwrap_or_default();
     let labels = ["energy-optimal (J_e1)", "stability-weighted (J_e1 − 100 σ)"];
     let mut rows = Vec::new();
     let mut curves = Vec::new();
     for ((d, label), m) in [out.join("optimize"), dir].iter().zip(labels).zip([energy_floquet, floquet]) {
         let mut r = compare::row(d, Some(label))?;
-        r.max_floquet_multiplier = m;
+        (r.max_floquet_multiplier, r.max_floquet_multiplier_voltage) = m;
         if let Some(c) = compare::curve(d)? {
             curves.push((label.to_string(), c));
         }
@@ -522,6 +526,9 @@ pub fn markdown(r: &DemoReport) -> String {
             if let Some(g) = c.growth_summary() {
                 w(format!("- what diverges: the fastest local growth along the cycle is {g}. A stance knee with its hip flexion is a nearly straight stance leg buckling under the robot's weight: with the torques fixed only the light leg's inertia resists (`optimize::replay`), so the legs, not the torso, set the multiplier; the controller's joint feedback removes that mode."));
             }
+            if let Some(vc) = &c.voltage {
+                w(format!("- the same analysis with the motors held at their collocated voltages instead of their torques (the open loop of voltage-driven motors, eq. 19's motor: the back-EMF damps every joint about its planned speed): largest Floquet multiplier **{}**. The damping stops the legs' buckling, so what remains is the torso's own divergence, of the paper's order (664 and 630).", vc.summary()));
+            }
             w(format!("- min S_H of the simulated cycle: {} kg·m²/s.", fmt_opt(c.min_s_h_simulated, 4)));
         }
         (None, Some(e)) => w(format!("The simulation failed: {e}")),
@@ -533,7 +540,7 @@ pub fn markdown(r: &DemoReport) -> String {
     if r.fig4.is_empty() {
         w(format!("The comparison failed: {}", r.fig4_error.as_deref().unwrap_or("no gaits")));
     } else {
-        w("The paper's Fig. 4 sets an energy-optimal trot beside one that also maximizes the smallest S_H over the cycle (the min-max criterion J_s2, eq. 17-18, weighted with J_e1). The first row is the trot above; the second is the shipped solution of `examples/quadruped-trot-stability-demo.toml`, simulated here the same way. The weighted trot should have the higher min S_H and cost more energy per metre; the paper's largest Floquet multipliers were 664 and 630 (the weighted one slightly lower). S_H of both over the cycle: `fig4/s_h.svg`.".into());
+        w("The paper's Fig. 4 sets an energy-optimal trot beside one that also maximizes the smallest S_H over the cycle (the min-max criterion J_s2, eq. 17-18, weighted with J_e1). The first row is the trot above; the second is the shipped solution of `examples/quadruped-trot-stability-demo.toml`, simulated here the same way. The weighted trot should have the higher min S_H and cost more energy per metre; the paper's largest Floquet multipliers were 664 and 630 (the weighted one slightly lower). The multipliers are given open loop in the torques (the paper's definition) and in the motor voltages (see above). S_H of both over the cycle: `fig4/s_h.svg`.".into());
         w(String::new());
         w(crate::cli::compare::markdown(&r.fig4));
     }

@@ -82,6 +82,12 @@ pub struct Report {
     /// open loop with its own torques (`strider optimize --simulate`; null
     /// without it or when the analysis fails).
     pub max_floquet_multiplier: Option<f64>,
+    /// The same multiplier with the motors driven open loop by their
+    /// collocated voltages instead of their torques (eq. 19's motor: the
+    /// back-EMF then damps each joint by `(G K)²/R` about its planned speed;
+    /// see [`super::replay::Drive::Voltage`]). Null without `--simulate`,
+    /// without `actuators.motor`, or when the analysis fails.
+    pub max_floquet_multiplier_voltage: Option<f64>,
     /// Largest deviation of the actuated joints of that simulation from the
     /// collocated cycle at the grid points (rad; null without `--simulate`).
     pub simulated_max_joint_deviation_rad: Option<f64>,
@@ -98,6 +104,8 @@ pub struct TrajectoryPoint {
     pub q: Vec<f64>,
     /// Velocity.
     pub v: Vec<f64>,
+    /// Acceleration (the collocated `q̈`; in the velocity's coordinates).
+    pub a: Vec<f64>,
     /// Controls (N·m): actuated joints then ankle torques.
     pub u: Vec<f64>,
     /// Contact flags per foot.
@@ -124,6 +132,7 @@ impl Solution {
                     t: t0 + pv.s(2 * k) * tp,
                     q: x[o..o + nv].to_vec(),
                     v: x[o + nv..o + 2 * nv].to_vec(),
+                    a: x[o + 2 * nv..o + 3 * nv].to_vec(),
                     u: x[uo..uo + nu].iter().map(|u| u * s.u_scale).collect(),
                     contacts: (0..s.feet.len()).map(|f| pv.stance.contains(&f)).collect(),
                 });
@@ -142,6 +151,7 @@ impl Solution {
                         t: p.t + t0,
                         q,
                         v: s.mirror(&p.v),
+                        a: s.mirror(&p.a),
                         u: cp.iter().map(|&(i, sg)| sg * p.u[i]).collect(),
                         contacts: (0..s.feet.len()).map(|f| p.contacts[s.foot_perm[f]]).collect(),
                     }
@@ -232,6 +242,7 @@ impl Solution {
             max_stance_drift_m: self.max_stance_drift(),
             min_s_h: self.min_s_h(super::stability::DEFAULT_V_TIP_MAX),
             max_floquet_multiplier: None,
+            max_floquet_multiplier_voltage: None,
             simulated_max_joint_deviation_rad: None,
             stages: self.stages.clone(),
         }

@@ -9,8 +9,9 @@
 //! * **segment by segment** (multiple shooting): each span between two
 //!   interval midpoints simulated from the collocated state at its start
 //!   and compared with the collocated state at its end. That difference is
-//!   the collocation's own error (RK4 at 1 kHz is far more accurate), of
-//!   4th order in the interval length for Hermite-Simpson, so it is the
+//!   the collocation's own error (Dormand-Prince to a relative 10⁻⁸ is far
+//!   more accurate), of 4th order in the interval length for
+//!   Hermite-Simpson, so it is the
 //!   check that the simulated walk follows the collocated one within what
 //!   the grid can resolve. Midpoints, not grid points, bound the spans so
 //!   that the impacts (at phase boundaries, on grid points) fall inside;
@@ -38,10 +39,19 @@
 //! 20 m/min biped walk (F = its weight) 28.9 /s against 28.5–29.2 /s. The
 //! torso's own modes are far slower (trot 13, 9, 6 /s; biped 7.2 and
 //! 2.8 /s): the legs, not the body, set the multiplier.
+//!
+//! That is the open loop of fixed *torques*, the paper's. A robot whose
+//! amplifiers set motor *voltages* has another one ([`Drive::Voltage`]): the
+//! back-EMF of eq. 19's motor then damps every joint by `d = (G K)²/R` about
+//! its planned speed, and a buckling leg with the negative stiffness `k`
+//! grows at the positive root of `I s² + d s − k = 0`, about `k/d` when the
+//! damping dominates, instead of `√(k/I)`. [`SimCheck::voltage`] is the same
+//! analysis with that drive.
 
 use serde::Serialize;
 
 use super::stability::DEFAULT_V_TIP_MAX;
+use super::output::TrajectoryPoint;
 use super::Solution;
 use crate::sim::floquet::{max_floquet_multiplier, monodromy_fd};
 use crate::sim::{ContactState, SimConfig, Simulator};
@@ -92,17 +102,92 @@ pub struct SimCheck {
     pub segments: usize,
     /// Why the segment replay failed, if it did.
     pub segment_error: Option<String>,
-    /// Wall time of the simulation and the monodromy matrix (s).
+    /// The same span replay and Floquet analysis with the motors held at
+    /// their collocated voltages ([`Drive::Voltage`]); `None` without a
+    /// motor model (`actuators.motor`).
+    pub voltage: Option<VoltageCheck>,
+    /// Wall time of the simulation and the monodromy matrices (s).
     pub seconds: f64,
+}
+
+/// The span replay of [`SimCheck`] with the motors driven by their
+/// collocated voltages instead of their torques ([`Drive::Voltage`]): the
+/// open loop of a voltage-driven robot, in which the back-EMF damps the
+/// stance legs' buckling (see the module docs).
+#[derive(Debug, Clone, Serialize)]
+pub struct VoltageCheck {
+    /// The back-EMF damping `(G K)²/R` of every joint (N·m·s/rad).
+    pub damping_nm_s_per_rad: f64,
+    /// Largest Floquet multiplier (modulus) of the cycle map.
+    pub max_floquet_multiplier: Option<f64>,
+    /// As [`SimCheck::max_growth_rate_per_s`] (1/s).
+    pub max_growth_rate_per_s: Option<f64>,
+    /// As [`SimCheck::growth_time_s`] (s).
+    pub growth_time_s: Option<f64>,
+    /// As [`SimCheck::growth_mode`].
+    pub growth_mode: Vec<(String, f64)>,
+    /// As [`SimCheck::segment_max_joint_deviation_rad`] (rad).
+    pub segment_max_joint_deviation_rad: Option<f64>,
+    /// Why the analysis failed, if it did.
+    pub error: Option<String>,
+}
+
+/// A growth rate, where it is and its mode in words: `87.0 /s at t = 0.028
+/// s, in FL_KNEE, FL_HIP[1]`.
+fn growth_words(rate: f64, time: Option<f64>, mode: &[(String, f64)]) -> String {
+    let names: Vec<&str> = mode.iter().map(|(n, _)| n.as_str()).collect();
+    format!("{rate:.1} /s at t = {:.3} s, in {}", time.unwrap_or(0.0), names.join(", "))
 }
 
 impl SimCheck {
     /// The fastest local divergence in words: `87.0 /s at t = 0.028 s, in
     /// FL_KNEE, FL_HIP[1]`, if the span replay ran.
     pub fn growth_summary(&self) -> Option<String> {
-        let rate = self.max_growth_rate_per_s?;
-        let names: Vec<&str> = self.growth_mode.iter().map(|(n, _)| n.as_str()).collect();
-        Some(format!("{rate:.1} /s at t = {:.3} s, in {}", self.growth_time_s.unwrap_or(0.0), names.join(", ")))
+        Some(growth_words(self.max_growth_rate_per_s?, self.growth_time_s, &self.growth_mode))
+    }
+}
+
+impl VoltageCheck {
+    /// The voltage-driven multiplier and fastest divergence in words.
+    pub fn summary(&self) -> String {
+        match (self.max_floquet_multiplier, &self.error) {
+            (Some(m), _) => format!(
+                "{m:.3e} (back-EMF damping {:.3} N·m·s/rad{})",
+                self.damping_nm_s_per_rad,
+                self.max_growth_rate_per_s.map(|r| format!("; fastest divergence {}", growth_words(r, self.growth_time_s, &self.growth_mode))).unwrap_or_default()
+            ),
+            (None, Some(e)) => format!("- ({e})"),
+            (None, None) => "-".into(),
+        }
+    }
+
+    /// The analysis with the motors at their collocated voltages.
+    fn of(sol: &Solution, period: f64) -> Self {
+        let d = back_emf_damping(&sol.tr.s).unwrap_or(f64::NAN);
+        let run = shooting(sol, Drive::Voltage, period);
+        match run {
+            Ok(r) => {
+                let g = r.growth;
+                VoltageCheck {
+                    damping_nm_s_per_rad: d,
+                    max_floquet_multiplier: Some(r.multiplier),
+                    max_growth_rate_per_s: g.as_ref().map(|g| g.0),
+                    growth_time_s: g.as_ref().map(|g| g.1),
+                    growth_mode: g.map(|g| g.2).unwrap_or_default(),
+                    segment_max_joint_deviation_rad: Some(r.joint),
+                    error: None,
+                }
+            }
+            Err(e) => VoltageCheck {
+                damping_nm_s_per_rad: d,
+                max_floquet_multiplier: None,
+                max_growth_rate_per_s: None,
+                growth_time_s: None,
+                growth_mode: Vec::new(),
+                segment_max_joint_deviation_rad: None,
+                error: Some(e.to_string()),
+            },
+        }
     }
 }
 
@@ -149,31 +234,141 @@ fn midpoints(sol: &Solution) -> (Vec<Point>, f64) {
     }
 }
 
-/// The open-loop simulator of the gait: its feet, its friction, the
-/// collocated torques of the full cycle (linear between grid points,
-/// periodic in time).
-fn replay_simulator(sol: &Solution) -> anyhow::Result<(ReplaySim, Vec<crate::optimize::output::TrajectoryPoint>, f64)> {
-    let s = &*sol.tr.s;
-    let pts = sol.trajectory(true);
-    let period = pts.last().map(|p| p.t).unwrap_or(0.0);
-    anyhow::ensure!(period > 0.0, "empty cycle");
-    let times: Vec<f64> = pts.iter().map(|p| p.t).collect();
-    let torques: Vec<Vec<f64>> = pts.iter().map(|p| p.u.clone()).collect();
-    let actuated = s.actuated.clone();
-    let na = actuated.len();
-    let feet: Vec<(&str, ContactKind)> = s.feet.iter().map(|f| (f.as_str(), ContactKind::Point)).collect();
-    let cfg = SimConfig { mu: s.mu, ..SimConfig::default() };
-    let mut sim = Simulator::new(s.model.clone(), &feet, cfg)?;
-    sim.set_controller(move |t: f64, _q: &[f64], _v: &[f64], _c: &[ContactState], out: &mut [f64]| {
-        let t = t.rem_euclid(period);
-        let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1);
-        let (ta, tb) = (times[k - 1], times[k]);
-        let w = if tb > ta { ((t - ta) / (tb - ta)).clamp(0.0, 1.0) } else { 0.0 };
-        for (c, &i) in actuated.iter().enumerate().take(na) {
-            out[i] = torques[k - 1][c] * (1.0 - w) + torques[k][c] * w;
+/// How the replay drives the joints, open loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Drive {
+    /// The collocated joint torques `u(t)`, linear between grid points: the
+    /// paper's open loop (Sect. 2.5: the sensitivities of `ẋ = f(x, u(t))`).
+    Torque,
+    /// The collocated motor voltages. With eq. 19's DC motor behind its gear
+    /// (torque constant `K`, resistance `R`, ratio `G`, inductance
+    /// neglected) a joint's torque at the voltage `U` is
+    /// `G K (U − G K q̇)/R`. The voltage that gives the collocated torque `u`
+    /// on the collocated motion is `U(t) = R u(t)/(G K) + G K q̇_c(t)`, so
+    /// with `U(t)` fixed the joint feels `u(t) + d (q̇_c(t) − q̇)`: the
+    /// back-EMF damps it by `d = (G K)²/R` about its planned speed `q̇_c`
+    /// (the Hermite cubic of the collocated `q̇` and `q̈` between grid
+    /// points). Along the plan the two drives give the same torques, so they
+    /// replay the same cycle; off it only this one resists. That is the
+    /// open loop of a robot whose amplifiers set motor voltages (a
+    /// torque-controlled drive, the [`Drive::Torque`] case, has a current
+    /// loop that cancels the back-EMF).
+    Voltage,
+}
+
+/// The back-EMF damping `(G K)²/R` (N·m·s/rad) of the problem's motor, or
+/// why there is none.
+fn back_emf_damping(s: &super::setup::Setup) -> anyhow::Result<f64> {
+    let m = s.motor.as_ref().ok_or_else(|| anyhow::anyhow!("no actuators.motor: no motor voltage to hold"))?;
+    let gk = m.gear_ratio * m.torque_constant;
+    anyhow::ensure!(m.resistance > 0.0, "a motor without resistance has no finite back-EMF damping");
+    Ok(gk * gk / m.resistance)
+}
+
+/// The collocated velocity at `t` between two grid points `a` and `b`
+/// (`ta ≤ t ≤ tb`): the cubic Hermite of their `q̇` and `q̈` (the
+/// velocity's part of Hermite-Simpson's state cubic), coordinate `i`.
+fn planned_velocity(a: &TrajectoryPoint, b: &TrajectoryPoint, t: f64, i: usize) -> f64 {
+    let h = b.t - a.t;
+    if h <= 0.0 {
+        return a.v[i];
+    }
+    let s = ((t - a.t) / h).clamp(0.0, 1.0);
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * a.v[i] + (s3 - 2.0 * s2 + s) * h * a.a[i] + (3.0 * s2 - 2.0 * s3) * b.v[i] + (s3 - s2) * h * b.a[i]
+}
+
+/// The first integrator step under [`Drive::Voltage`], in time constants
+/// of the fastest damped joint mode (dimensionless). The demo trot's largest
+/// multiplier with 0.5, 1 and 2: 41.21, 41.28 and 41.22.
+const VOLTAGE_STEP: f64 = 2.0;
+
+/// An upper bound of the largest eigenvalue of the actuated block of `M(q)⁻¹`
+/// (1/(kg·m²)) over the cycle's grid points (Gershgorin's, on the free
+/// system: contacts only stiffen the motion), so that `d` times it bounds
+/// the fastest rate at which a joint damping `d` acts.
+fn damping_rate_bound(s: &super::setup::Setup, pts: &[TrajectoryPoint]) -> anyhow::Result<f64> {
+    let nv = s.model.nv();
+    let mut data = Box::new(crate::robots::RobotData::new());
+    let mut top: f64 = 0.0;
+    for p in pts {
+        strider_firmware::dynamics::crba(&s.model, &mut data, &p.q).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let m = nalgebra::DMatrix::from_fn(nv, nv, |r, c| data.m[r][c]);
+        let inv = m.try_inverse().ok_or_else(|| anyhow::anyhow!("singular mass matrix at t = {} s", p.t))?;
+        let na = s.actuated.len();
+        let block = nalgebra::DMatrix::from_fn(na, na, |r, c| inv[(s.actuated[r], s.actuated[c])]);
+        top = top.max(block.symmetric_eigenvalues().max());
+    }
+    Ok(top)
+}
+
+/// What the open-loop simulator of a gait is built from, taken out of the
+/// [`Solution`] so that threads can each build their own: the robot, its
+/// feet and friction, the collocated grid points of the full cycle (their
+/// torques linear between them, periodic in time), and the drive.
+struct Replay {
+    model: crate::robots::RobotModel,
+    feet: Vec<String>,
+    mu: f64,
+    actuated: Vec<usize>,
+    plan: Vec<TrajectoryPoint>,
+    period: f64,
+    /// The back-EMF damping (N·m·s/rad; 0 under [`Drive::Torque`]).
+    damping: f64,
+    /// The integrator's first step (s), which also sets its step budget.
+    dt: f64,
+}
+
+impl Replay {
+    fn of(sol: &Solution, drive: Drive) -> anyhow::Result<Self> {
+        let s = &*sol.tr.s;
+        let plan = sol.trajectory(true);
+        let period = plan.last().map(|p| p.t).unwrap_or(0.0);
+        anyhow::ensure!(period > 0.0, "empty cycle");
+        let damping = match drive {
+            Drive::Torque => 0.0,
+            Drive::Voltage => back_emf_damping(s)?,
+        };
+        let mut dt = SimConfig::default().dt;
+        if damping > 0.0 {
+            // the damping is stiff for light legs (the trot's lightest
+            // joint: d/I of 18 000 /s). Dormand-Prince adapts its step to
+            // that; its first step, and with it the step budget of each
+            // span (10 × span / dt), are set to VOLTAGE_STEP time constants
+            // of the fastest damped mode
+            dt = dt.min(VOLTAGE_STEP / (damping * damping_rate_bound(s, &plan)?));
         }
-    });
-    Ok((sim, pts, period))
+        Ok(Replay { model: s.model.clone(), feet: s.feet.clone(), mu: s.mu, actuated: s.actuated.clone(), plan, period, damping, dt })
+    }
+
+    /// The simulator, with the open-loop controller of the drive.
+    fn simulator(&self) -> anyhow::Result<ReplaySim> {
+        let feet: Vec<(&str, ContactKind)> = self.feet.iter().map(|f| (f.as_str(), ContactKind::Point)).collect();
+        let cfg = SimConfig { mu: self.mu, dt: self.dt, ..SimConfig::default() };
+        let mut sim = Simulator::new(self.model.clone(), &feet, cfg)?;
+        let (plan, actuated, period, d) = (self.plan.clone(), self.actuated.clone(), self.period, self.damping);
+        let times: Vec<f64> = plan.iter().map(|p| p.t).collect();
+        sim.set_controller(move |t: f64, _q: &[f64], v: &[f64], _c: &[ContactState], out: &mut [f64]| {
+            let t = t.rem_euclid(period);
+            let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1);
+            let (pa, pb) = (&plan[k - 1], &plan[k]);
+            let w = if pb.t > pa.t { ((t - pa.t) / (pb.t - pa.t)).clamp(0.0, 1.0) } else { 0.0 };
+            for (c, &i) in actuated.iter().enumerate() {
+                out[i] = pa.u[c] * (1.0 - w) + pb.u[c] * w;
+                if d > 0.0 {
+                    out[i] += d * (planned_velocity(pa, pb, t, i) - v[i]);
+                }
+            }
+        });
+        Ok(sim)
+    }
+}
+
+/// The open-loop simulator of the gait under `drive`, the full cycle's grid
+/// points and its period (s).
+fn replay_simulator(sol: &Solution, drive: Drive) -> anyhow::Result<(ReplaySim, Vec<TrajectoryPoint>, f64)> {
+    let r = Replay::of(sol, drive)?;
+    Ok((r.simulator()?, r.plan, r.period))
 }
 
 /// The spans of the full cycle: start time (s), collocated start `q`, `v`,
@@ -224,7 +419,7 @@ const FD_STEP: f64 = 1e-6;
 /// The segment replay and the Floquet multiplier from its spans: the largest
 /// joint and base differences at the span ends, the spans, and the largest
 /// multiplier.
-fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<Shooting> {
+fn shooting(sol: &Solution, drive: Drive, period: f64) -> anyhow::Result<Shooting> {
     let s = &*sol.tr.s;
     let nv = s.model.nv();
     // the base position coordinates: x, z in the sagittal plane; x, y, z in 3-D
@@ -233,8 +428,7 @@ fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<
     let mut phi = nalgebra::DMatrix::<f64>::identity(2 * nv, 2 * nv);
     let mut fastest: Option<(f64, f64, nalgebra::DMatrix<f64>)> = None;
     let all = spans(sol, period)?;
-    for (i, sp) in all.iter().enumerate() {
-        let (step, q1) = span_matrix(sim, &s.model, sp)?;
+    for (i, (sp, (step, q1))) in all.iter().zip(span_matrices(sol, drive, &all)?).enumerate() {
         let qb = &sp.5;
         for &j in &s.actuated {
             dj = dj.max((q1[j] - qb[j]).abs());
@@ -254,6 +448,33 @@ fn shooting(sol: &Solution, sim: &mut ReplaySim, period: f64) -> anyhow::Result<
     let root_nv = nv - s.actuated.len();
     let growth = fastest.map(|(rate, t, step)| (rate, t, dominant_coordinates(&s.actuated_names, root_nv, &step)));
     Ok(Shooting { joint: dj, base: db, spans: all.len(), multiplier: max_floquet_multiplier(&phi), growth })
+}
+
+/// The transition matrix and simulated end configuration of every span
+/// ([`span_matrix`]), in order. The spans are independent (each starts from
+/// its collocated state), so they are shared out in contiguous runs over the
+/// machine's cores, one simulator per thread.
+fn span_matrices(sol: &Solution, drive: Drive, all: &[Span]) -> anyhow::Result<Vec<(nalgebra::DMatrix<f64>, Vec<f64>)>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, all.len().max(1));
+    let run = all.len().div_ceil(threads).max(1);
+    let replay = Replay::of(sol, drive)?;
+    let replay = &replay;
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = all
+            .chunks(run)
+            .map(|part| {
+                scope.spawn(move || -> anyhow::Result<Vec<_>> {
+                    let mut sim = replay.simulator()?;
+                    part.iter().map(|sp| span_matrix(&mut sim, &replay.model, sp)).collect()
+                })
+            })
+            .collect();
+        let mut out = Vec::with_capacity(all.len());
+        for p in parts {
+            out.extend(p.join().map_err(|_| anyhow::anyhow!("a span replay thread panicked"))??);
+        }
+        Ok(out)
+    })
 }
 
 /// What [`shooting`] finds: the largest span-end differences (joints, rad;
@@ -325,13 +546,11 @@ pub struct SpanTransition {
 /// their product (last first) is the monodromy matrix of [`simulate`]. Each
 /// span's own spectral radius `ρ` gives the local growth rate `ln ρ / h`
 /// (1/s) along the cycle, which says where an open-loop gait diverges.
-pub fn span_transitions(sol: &Solution) -> anyhow::Result<Vec<SpanTransition>> {
-    let s = &*sol.tr.s;
-    let (mut sim, _, period) = replay_simulator(sol)?;
-    spans(sol, period)?
-        .iter()
-        .map(|sp| Ok(SpanTransition { t: sp.0, h: sp.4, stance: sp.3.clone(), phi: span_matrix(&mut sim, &s.model, sp)?.0 }))
-        .collect()
+pub fn span_transitions(sol: &Solution, drive: Drive) -> anyhow::Result<Vec<SpanTransition>> {
+    let period = sol.trajectory(true).last().map(|p| p.t).unwrap_or(0.0);
+    let all = spans(sol, period)?;
+    let phis = span_matrices(sol, drive, &all)?;
+    Ok(all.iter().zip(phis).map(|(sp, (phi, _))| SpanTransition { t: sp.0, h: sp.4, stance: sp.3.clone(), phi }).collect())
 }
 
 /// The transition matrix over the first `count` spans of the cycle two ways:
@@ -343,7 +562,7 @@ pub fn span_transitions(sol: &Solution) -> anyhow::Result<Vec<SpanTransition>> {
 pub fn span_product_and_direct(sol: &Solution, count: usize) -> anyhow::Result<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>)> {
     let s = &*sol.tr.s;
     let nv = s.model.nv();
-    let (mut sim, _, period) = replay_simulator(sol)?;
+    let (mut sim, _, period) = replay_simulator(sol, Drive::Torque)?;
     let all = spans(sol, period)?;
     anyhow::ensure!(count >= 1 && count <= all.len(), "{count} spans asked of {}", all.len());
     let mut phi = nalgebra::DMatrix::<f64>::identity(2 * nv, 2 * nv);
@@ -361,13 +580,23 @@ pub fn span_product_and_direct(sol: &Solution, count: usize) -> anyhow::Result<(
     Ok((phi, direct))
 }
 
+/// The span replay and Floquet analysis of [`SimCheck::voltage`] alone: the
+/// optimized cycle with its motors held at their collocated voltages
+/// ([`Drive::Voltage`]).
+pub fn voltage_check(sol: &Solution) -> VoltageCheck {
+    let period = sol.trajectory(true).last().map(|p| p.t).unwrap_or(0.0);
+    VoltageCheck::of(sol, period)
+}
+
 /// Simulate the optimized full cycle open loop (its own feed-forward torques,
 /// linear between grid points), replay it span by span, and compute the
-/// largest Floquet multiplier of the cycle map (see the module docs).
+/// largest Floquet multiplier of the cycle map (see the module docs); with a
+/// motor model, the span replay and the multiplier again with the motors at
+/// their collocated voltages ([`SimCheck::voltage`]).
 pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let t0 = std::time::Instant::now();
     let s = &*sol.tr.s;
-    let (mut sim, pts, period) = replay_simulator(sol)?;
+    let (mut sim, pts, period) = replay_simulator(sol, Drive::Torque)?;
     let (q0, v0) = (pts[0].q.clone(), pts[0].v.clone());
     // one cycle, sampled at the grid times, up to where the simulation
     // stops (a fall can end in contact chatter, see SimError::Chatter)
@@ -393,10 +622,11 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let end_dz = sim.q()[zi] - q0[zi];
     let kinds = vec![ContactKind::Point; s.feet.len()];
     let ix = crate::sim::indices::indices(&s.model, &traj, &kinds, 0.0, DEFAULT_V_TIP_MAX);
-    let (seg, mult, growth, segment_error, floquet_error) = match shooting(sol, &mut sim, period) {
+    let (seg, mult, growth, segment_error, floquet_error) = match shooting(sol, Drive::Torque, period) {
         Ok(r) => (Some((r.joint, r.base, r.spans)), Some(r.multiplier), r.growth, None, None),
         Err(e) => (None, None, None, Some(e.to_string()), Some(format!("segment replay failed: {e}"))),
     };
+    let voltage = s.motor.is_some().then(|| VoltageCheck::of(sol, period));
     Ok(SimCheck {
         period_s: period,
         max_joint_deviation_rad: dev,
@@ -412,14 +642,36 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
         segment_max_base_deviation_m: seg.map(|s| s.1),
         segments: seg.map(|s| s.2).unwrap_or(0),
         segment_error,
+        voltage,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
 #[cfg(test)]
 mod tests {
-    use super::dominant_coordinates;
+    use super::{dominant_coordinates, planned_velocity};
+    use crate::optimize::output::TrajectoryPoint;
     use nalgebra::DMatrix;
+
+    /// The planned velocity between two grid points is the Hermite cubic of
+    /// their velocities and accelerations: exact for a cubic velocity, equal
+    /// to the end values at the ends, and the first point's across a zero-length
+    /// step (an impact: two points at one time).
+    #[test]
+    fn the_planned_velocity_is_the_hermite_cubic_of_the_grid_points() {
+        // v(t) = 1 + 2t − 3t² + 4t³, a(t) = 2 − 6t + 12t²
+        let v = |t: f64| 1.0 + 2.0 * t - 3.0 * t * t + 4.0 * t * t * t;
+        let a = |t: f64| 2.0 - 6.0 * t + 12.0 * t * t;
+        let point = |t: f64| TrajectoryPoint { t, q: vec![0.0], v: vec![v(t)], a: vec![a(t)], u: vec![], contacts: vec![] };
+        let (pa, pb) = (point(0.3), point(0.7));
+        for t in [0.3, 0.35, 0.5, 0.61, 0.7] {
+            assert!((planned_velocity(&pa, &pb, t, 0) - v(t)).abs() < 1e-12, "t = {t}");
+        }
+        // outside the span it holds the end value
+        assert!((planned_velocity(&pa, &pb, 0.9, 0) - v(0.7)).abs() < 1e-12);
+        let jump = TrajectoryPoint { v: vec![-5.0], ..point(0.7) };
+        assert_eq!(planned_velocity(&pb, &jump, 0.7, 0), pb.v[0]);
+    }
 
     /// The dominant mode of a transition matrix is found and named: one base
     /// coordinate and two joints, the largest eigenvalue (3) with the
