@@ -45,12 +45,17 @@ pub struct OptimizeArgs {
     pub perturb_size: f64,
     /// Simulate the optimized cycle open loop with its own torques in the
     /// hybrid simulator, compare it with the collocated one and compute its
-    /// largest Floquet multiplier (finite-difference monodromy matrix); with
-    /// `actuators.motor`, the same multiplier with the motors held at their
-    /// collocated voltages (back-EMF damping): into `report.json` and
-    /// `simulation.json`.
+    /// largest Floquet multiplier (finite-difference monodromy matrix): into
+    /// `report.json` and `simulation.json`.
     #[arg(long)]
     pub simulate: bool,
+    /// With --simulate and `actuators.motor`: also the Floquet analysis with
+    /// the motors held at their collocated voltages instead of their torques
+    /// (the back-EMF damps the joints; `max_floquet_multiplier_voltage`). The
+    /// damped replay is stiff: seconds for the demo trot, but it can take
+    /// very long (see BENCHMARKS.md).
+    #[arg(long, requires = "simulate")]
+    pub voltage: bool,
     /// Start from this solution file (the format of
     /// `examples/quadruped-trot-demo-solution.json`: the `solution.json` that
     /// `strider optimize` writes, or `strider demo --write-solution`) instead of the heuristic guess: a solution of a
@@ -118,7 +123,8 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
     let sol = optimize::solve(&p, start, &mut |line| eprintln!("{line}"))?;
     let mut r = write_outputs(&sol, &name, &a.out)?;
     if a.simulate {
-        match optimize::replay::simulate(&sol) {
+        let check = if a.voltage { optimize::replay::simulate_with_voltages(&sol) } else { optimize::replay::simulate(&sol) };
+        match check {
             Ok(c) => {
                 println!(
                     "simulated open loop: span by span (from the collocated state at each interval midpoint, {} spans) the joints end within {} rad of the collocated ones; the whole cycle from its start strays {:.4} rad{}, base height {:+.4} m at the end; largest Floquet multiplier {}{}",

@@ -293,7 +293,7 @@ pub fn run(o: &DemoOptions, log: &mut dyn FnMut(&str)) -> anyhow::Result<DemoRep
     }
     let t = std::time::Instant::now();
     log("2/4 simulate: one cycle open loop with the optimized torques, Floquet multipliers");
-    let (simulation, simulation_error) = match simulate(&sol) {
+    let (simulation, simulation_error) = match crate::optimize::replay::simulate_with_voltages(&sol) {
         Ok(c) => {
             log(&format!(
                 "    span by span within {} rad of the collocated cycle; whole cycle within {:.4} rad{}; largest Floquet multiplier {}{}",
@@ -399,7 +399,7 @@ fn fig4(out: &Path, energy_floquet: (Option<f64>, Option<f64>)) -> anyhow::Resul
     let sol = sh.solution(&p).context("examples/quadruped-trot-stability-demo-solution.json")?;
     let dir = out.join("optimize-weighted");
     crate::cli::optimize::write_outputs(&sol, &p.name, &dir)?;
-    let floquet = simulate(&sol).ok().map(|c| (c.max_floquet_multiplier, c.voltage.and_then(|v| v.max_floquet_multiplier))).unwrap_or_default();
+    let floquet = crate::optimize::replay::simulate_with_voltages(&sol).ok().map(|c| (c.max_floquet_multiplier, c.voltage.and_then(|v| v.max_floquet_multiplier))).unwrap_or_default();
     let labels = ["energy-optimal (J_e1)", "stability-weighted (J_e1 − 100 σ)"];
     let mut rows = Vec::new();
     let mut curves = Vec::new();
@@ -527,7 +527,13 @@ pub fn markdown(r: &DemoReport) -> String {
                 w(format!("- what diverges: the fastest local growth along the cycle is {g}. A stance knee with its hip flexion is a nearly straight stance leg buckling under the robot's weight: with the torques fixed only the light leg's inertia resists (`optimize::replay`), so the legs, not the torso, set the multiplier; the controller's joint feedback removes that mode."));
             }
             if let Some(vc) = &c.voltage {
-                w(format!("- the same analysis with the motors held at their collocated voltages instead of their torques (the open loop of voltage-driven motors, eq. 19's motor: the back-EMF damps every joint about its planned speed): largest Floquet multiplier **{}**. The damping stops the legs' buckling, so what remains is the torso's own divergence, of the paper's order (664 and 630).", vc.summary()));
+                w(format!(
+                    "- the same analysis with the motors held at their collocated voltages instead of their torques (the open loop of voltage-driven motors, eq. 19's motor: the back-EMF damps every joint about its planned speed by {:.3} N·m·s/rad): largest Floquet multiplier **{}**{}{}. The damping stops the legs' buckling, so what remains is the torso's own divergence, of the paper's order (664 and 630).",
+                    vc.damping_nm_s_per_rad,
+                    fmt_sci(vc.max_floquet_multiplier),
+                    vc.max_growth_rate_per_s.map(|r| format!(", fastest divergence {r:.1} /s in {}", vc.growth_mode.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", "))).unwrap_or_default(),
+                    vc.error.as_ref().map(|e| format!(" — {e}")).unwrap_or_default()
+                ));
             }
             w(format!("- min S_H of the simulated cycle: {} kg·m²/s.", fmt_opt(c.min_s_h_simulated, 4)));
         }
@@ -572,7 +578,7 @@ pub fn markdown(r: &DemoReport) -> String {
     }
     w(String::new());
     w(format!(
-        "Stage times: optimize {:.1} s, simulate {:.1} s, emulate {:.1} s, report {:.1} s. Each stage on its own: `strider optimize examples/quadruped-trot-demo.toml --out DIR --simulate`, `strider simulate`, `strider emulate --gait DIR/gait.json`.",
+        "Stage times: optimize {:.1} s, simulate {:.1} s, emulate {:.1} s, report {:.1} s. Each stage on its own: `strider optimize examples/quadruped-trot-demo.toml --out DIR --simulate --voltage`, `strider simulate`, `strider emulate --gait DIR/gait.json`.",
         r.stage_seconds[0], r.stage_seconds[1], r.stage_seconds[2], r.stage_seconds[3]
     ));
     m

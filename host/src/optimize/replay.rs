@@ -103,7 +103,8 @@ pub struct SimCheck {
     /// Why the segment replay failed, if it did.
     pub segment_error: Option<String>,
     /// The same span replay and Floquet analysis with the motors held at
-    /// their collocated voltages ([`Drive::Voltage`]); `None` without a
+    /// their collocated voltages ([`Drive::Voltage`]): from
+    /// [`simulate_with_voltages`]; `None` from [`simulate`] and without a
     /// motor model (`actuators.motor`).
     pub voltage: Option<VoltageCheck>,
     /// Wall time of the simulation and the monodromy matrices (s).
@@ -583,16 +584,34 @@ pub fn span_product_and_direct(sol: &Solution, count: usize) -> anyhow::Result<(
 /// The span replay and Floquet analysis of [`SimCheck::voltage`] alone: the
 /// optimized cycle with its motors held at their collocated voltages
 /// ([`Drive::Voltage`]).
+///
+/// Its cost depends on the gait: the damping is stiff, and the simulator
+/// takes steps to match. The demo trot's 40 spans take 10 s on two cores,
+/// the 20 m/min biped's 200 and Solo-12's 20 a few seconds; on the 44-point
+/// trot (`examples/quadruped-trot-solution.json`) it had not finished after
+/// 46 min (its torque-held spans take 1.4 s), which is why [`simulate`]
+/// leaves it out.
 pub fn voltage_check(sol: &Solution) -> VoltageCheck {
     let period = sol.trajectory(true).last().map(|p| p.t).unwrap_or(0.0);
     VoltageCheck::of(sol, period)
 }
 
+/// [`simulate`], and with a motor model (`actuators.motor`) also
+/// [`voltage_check`] into [`SimCheck::voltage`].
+pub fn simulate_with_voltages(sol: &Solution) -> anyhow::Result<SimCheck> {
+    let t0 = std::time::Instant::now();
+    let mut c = simulate(sol)?;
+    if sol.tr.s.motor.is_some() {
+        c.voltage = Some(voltage_check(sol));
+    }
+    c.seconds = t0.elapsed().as_secs_f64();
+    Ok(c)
+}
+
 /// Simulate the optimized full cycle open loop (its own feed-forward torques,
 /// linear between grid points), replay it span by span, and compute the
-/// largest Floquet multiplier of the cycle map (see the module docs); with a
-/// motor model, the span replay and the multiplier again with the motors at
-/// their collocated voltages ([`SimCheck::voltage`]).
+/// largest Floquet multiplier of the cycle map (see the module docs).
+/// [`SimCheck::voltage`] is left empty: [`simulate_with_voltages`] fills it.
 pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
     let t0 = std::time::Instant::now();
     let s = &*sol.tr.s;
@@ -626,7 +645,6 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
         Ok(r) => (Some((r.joint, r.base, r.spans)), Some(r.multiplier), r.growth, None, None),
         Err(e) => (None, None, None, Some(e.to_string()), Some(format!("segment replay failed: {e}"))),
     };
-    let voltage = s.motor.is_some().then(|| VoltageCheck::of(sol, period));
     Ok(SimCheck {
         period_s: period,
         max_joint_deviation_rad: dev,
@@ -642,7 +660,7 @@ pub fn simulate(sol: &Solution) -> anyhow::Result<SimCheck> {
         segment_max_base_deviation_m: seg.map(|s| s.1),
         segments: seg.map(|s| s.2).unwrap_or(0),
         segment_error,
-        voltage,
+        voltage: None,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
