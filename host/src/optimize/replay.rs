@@ -43,10 +43,12 @@
 //! That is the open loop of fixed *torques*, the paper's. A robot whose
 //! amplifiers set motor *voltages* has another one ([`Drive::Voltage`]): the
 //! back-EMF of eq. 19's motor then damps every joint by `d = (G K)²/R` about
-//! its planned speed, and a buckling leg with the negative stiffness `k`
-//! grows at the positive root of `I s² + d s − k = 0`, about `k/d` when the
-//! damping dominates, instead of `√(k/I)`. [`SimCheck::voltage`] is the same
-//! analysis with that drive.
+//! its planned speed. The buckling mode turns the knee by `δk` and the hip by
+//! `a δk`, so it is damped by `d (1 + a²)`, and with the negative stiffness
+//! `k` it grows at the positive root of `I s² + d (1 + a²) s − k = 0`
+//! instead of `√(k/I)`: about `k/(d (1 + a²))` when the damping dominates.
+//! [`SimCheck::voltage`] is the same analysis with that drive; on the demo
+//! trots it leaves the torso's roll and pitch as the fastest mode (7.6 /s).
 
 use serde::Serialize;
 
