@@ -42,8 +42,12 @@ pub struct DemoArgs {
     #[arg(long)]
     pub solution: Option<PathBuf>,
     /// Wall-time budget of each optimizer solve, s (the demo's stages after it
-    /// run on the last point if it does not converge within it).
-    #[arg(long, default_value_t = 60.0)]
+    /// run on the last point if it does not converge within it). The default
+    /// ripopt re-solve of the shipped solution does not converge within 60 s
+    /// either (it overran that budget to 107 s, 20 iterations, and the demo fell
+    /// back to the shipped solution); with 20 s it stops after 26 s and the
+    /// whole demo takes 47 s instead of 130 s (BENCHMARKS.md).
+    #[arg(long, default_value_t = 20.0)]
     pub max_seconds: f64,
 }
 
