@@ -118,10 +118,10 @@ fn check(solver: &dyn NlpSolver) {
 /// The multipliers a backend returns satisfy `∇f + J_gᵀ λ − z_L + z_U = 0` at
 /// its solution (the convention a warm start hands back to it), and a warm
 /// start from the solution with them converges at once.
-fn check_warm_start(solver: &dyn NlpSolver) {
-    let nlp = Hs071::new();
+fn check_warm_start(solver: &dyn NlpSolver, nlp: &Hs071) {
+    let fixed = nlp.lo[0] == nlp.hi[0];
     let opt = SolveOptions { max_iter: 500, max_seconds: 30.0, tol: 1e-9, ..SolveOptions::default() };
-    let cold = solver.solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &opt);
+    let cold = solver.solve(nlp, &[1.0, 5.0, 5.0, 1.0], &opt);
     assert!(cold.status.converged(), "{}: {:?}", solver.name(), cold.status);
     let mu: Multipliers = cold.multipliers.clone().expect("the backend returns multipliers");
     assert!(mu.fits(4, 2), "{mu:?}");
@@ -135,16 +135,19 @@ fn check_warm_start(solver: &dyn NlpSolver) {
     }
     let worst = r.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     assert!(worst < 1e-6, "{}: stationarity residual {r:?} with {mu:?}", solver.name());
-    // x₁ = 1 sits on its lower bound with a positive multiplier
-    assert!(mu.z_l[0] > 0.1, "{}: z_L {:?}", solver.name(), mu.z_l);
-    let primal = solver.solve(&nlp, &cold.x, &SolveOptions { warm: true, ..opt.clone() });
-    let warm = solver.solve(&nlp, &cold.x, &SolveOptions { warm: true, multipliers: Some(mu), ..opt.clone() });
+    // x₁ = 1 sits on its lower bound with a positive multiplier (fixed
+    // there, it has z_L − z_U of that value, however split)
+    assert!(mu.z_l[0] - mu.z_u[0] > 0.1, "{}: z_L {:?}, z_U {:?}", solver.name(), mu.z_l, mu.z_u);
+    let primal = solver.solve(nlp, &cold.x, &SolveOptions { warm: true, ..opt.clone() });
+    let warm = solver.solve(nlp, &cold.x, &SolveOptions { warm: true, multipliers: Some(mu), ..opt.clone() });
     println!(
-        "{}: cold {} iterations; warm {} without the multipliers, {} with them",
+        "{}{}: cold {} iterations; warm {} without the multipliers, {} with them ({})",
         solver.name(),
+        if fixed { ", x₁ fixed" } else { "" },
         cold.iterations,
         primal.iterations,
-        warm.iterations
+        warm.iterations,
+        warm.detail
     );
     assert!(warm.status.converged(), "{}: {:?} {}", solver.name(), warm.status, warm.detail);
     assert!((warm.objective - 17.014_017_3).abs() < 1e-6, "{}: f = {}", solver.name(), warm.objective);
@@ -156,15 +159,33 @@ fn ripopt_solves_hs071() {
     check(&strider_host::optimize::solver::Ripopt);
 }
 
+/// HS071 with x₁ fixed at its optimal value 1 (`x_L = x_U`), as a gait's
+/// pinned start is: a backend that eliminates fixed variables must still
+/// hand the warm start's multipliers to the right ones.
+fn hs071_fixed() -> Hs071 {
+    let mut nlp = Hs071::new();
+    nlp.hi[0] = 1.0;
+    nlp
+}
+
 #[test]
 fn ripopt_warm_starts_with_multipliers() {
-    check_warm_start(&strider_host::optimize::solver::Ripopt);
+    check_warm_start(&strider_host::optimize::solver::Ripopt, &Hs071::new());
+}
+
+/// ripopt 0.8.2 eliminates the fixed variable but applied the warm start's
+/// bound multipliers to the reduced problem unmapped (a debug build stopped
+/// on a length assertion, 4 against 3); the backend now keeps the variable.
+#[test]
+fn ripopt_warm_starts_with_multipliers_and_a_fixed_variable() {
+    check_warm_start(&strider_host::optimize::solver::Ripopt, &hs071_fixed());
 }
 
 #[cfg(feature = "ipopt")]
 #[test]
 fn ipopt_warm_starts_with_multipliers() {
-    check_warm_start(&strider_host::optimize::ipopt::Ipopt);
+    check_warm_start(&strider_host::optimize::ipopt::Ipopt, &Hs071::new());
+    check_warm_start(&strider_host::optimize::ipopt::Ipopt, &hs071_fixed());
 }
 
 #[cfg(feature = "ipopt")]

@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::time::Instant;
 
-use super::solver::{warm_multipliers, Multipliers, NlpSolver, SolveOptions, SolveOutcome, SparseNlp, Status, WARM_MU, WARM_PUSH};
+use super::solver::{warm_multipliers, with_fixed_bound_multipliers, Multipliers, NlpSolver, SolveOptions, SolveOutcome, SparseNlp, Status, WARM_MU, WARM_PUSH};
 
 type Index = c_int;
 type Number = f64;
@@ -361,7 +361,7 @@ impl NlpSolver for Ipopt {
         // IPOPT 3.11 leaves the objective unset on some exits (the CPU-time
         // limit): report the objective of the point it returns
         let objective = if x.iter().all(|v| v.is_finite()) { nlp.f(&x) } else { obj };
-        let multipliers = Multipliers { g: mg, z_l: ml, z_u: mu }.checked(n, m);
+        let multipliers = Multipliers { g: mg, z_l: ml, z_u: mu }.checked(n, m).map(|mu| with_fixed_bound_multipliers(nlp, &x, mu));
         SolveOutcome { status, x, objective, iterations: u.iterations.get(), seconds, detail: format!("IPOPT status {code}"), multipliers }
     }
 }

@@ -252,13 +252,38 @@ impl ripopt::NlpProblem for Adapter<'_> {
     }
 }
 
-impl NlpSolver for Ripopt {
-    fn name(&self) -> &'static str {
-        "ripopt"
+/// `mu` with the bound multipliers of the fixed variables (`x_L = x_U`) at
+/// `x` recovered from stationarity, `z_L − z_U = ∇f + J_gᵀ λ`, split by sign.
+/// Both backends take fixed variables out of the problem (IPOPT 3.11's
+/// `make_parameter`, ripopt 0.8.2's preprocessing) and return 0 for both
+/// their multipliers, which a warm start would then begin from.
+pub fn with_fixed_bound_multipliers(nlp: &dyn SparseNlp, x: &[f64], mut mu: Multipliers) -> Multipliers {
+    let (lo, hi) = nlp.x_bounds();
+    let fixed: Vec<usize> = (0..nlp.n()).filter(|&i| lo.get(i).is_some_and(|l| Some(l) == hi.get(i))).collect();
+    if fixed.is_empty() || x.len() != nlp.n() {
+        return mu;
     }
-    fn solve(&self, nlp: &dyn SparseNlp, x0: &[f64], opt: &SolveOptions) -> SolveOutcome {
-        let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
-        let mut o = ripopt::SolverOptions {
+    let mut r = vec![0.0; nlp.n()];
+    nlp.grad(x, &mut r);
+    let (rows, cols) = nlp.jac_pattern();
+    let mut jac = vec![0.0; rows.len()];
+    nlp.jac(x, &mut jac);
+    for ((&i, &j), v) in rows.iter().zip(cols).zip(&jac) {
+        if let (Some(rj), Some(l)) = (r.get_mut(j), mu.g.get(i)) {
+            *rj += v * l;
+        }
+    }
+    for i in fixed {
+        mu.z_l[i] = r[i].max(0.0);
+        mu.z_u[i] = (-r[i]).max(0.0);
+    }
+    mu
+}
+
+impl Ripopt {
+    /// ripopt's options for `opt`, without a warm start's multipliers.
+    fn options(opt: &SolveOptions, exact: bool) -> ripopt::SolverOptions {
+        ripopt::SolverOptions {
             tol: opt.tol,
             constr_viol_tol: opt.constr_tol,
             max_iter: opt.max_iter,
@@ -267,9 +292,33 @@ impl NlpSolver for Ripopt {
             hessian_approximation_lbfgs: !exact,
             mu_init: if opt.warm { 1e-4 } else { 0.1 },
             ..Default::default()
-        };
-        if let Some(mu) = warm_multipliers(opt, nlp.n(), nlp.m()) {
+        }
+    }
+}
+
+impl NlpSolver for Ripopt {
+    fn name(&self) -> &'static str {
+        "ripopt"
+    }
+    fn solve(&self, nlp: &dyn SparseNlp, x0: &[f64], opt: &SolveOptions) -> SolveOutcome {
+        let exact = opt.exact_hessian && !nlp.hess_pattern().0.is_empty();
+        let mut o = Self::options(opt, exact);
+        let with_multipliers = warm_multipliers(opt, nlp.n(), nlp.m());
+        if let Some(mu) = with_multipliers {
             o.warm_start = true;
+            // ripopt 0.8.2 hands the warm start's options on unchanged to
+            // the problems it derives from ours. Its fixed-variable
+            // elimination (the start's pinned x: 2737 variables of the demo
+            // trot's 2738) then misaligns every bound multiplier after the
+            // fixed one (a debug build stops on an assertion), and its
+            // restoration problem (8064 variables) indexes the 2738 of ours
+            // out of bounds, a panic in any build. So a start with
+            // multipliers keeps the fixed variables (their bounds relaxed by
+            // 1e-8) and has no restoration phase: where it would need one,
+            // it fails, and the start is retried without the multipliers.
+            o.enable_preprocessing = false;
+            o.fixed_variable_treatment = ripopt::FixedVariableTreatment::RelaxBounds;
+            o.disable_nlp_restoration = true;
             o.warm_start_y = Some(mu.g.clone());
             o.warm_start_z_l = Some(mu.z_l.clone());
             o.warm_start_z_u = Some(mu.z_u.clone());
@@ -293,7 +342,18 @@ impl NlpSolver for Ripopt {
         }
         let adapter = Adapter { nlp, x0, exact };
         let t0 = Instant::now();
-        let r = ripopt::solve(&adapter, &o);
+        let mut r = ripopt::solve(&adapter, &o);
+        let mut detail = String::new();
+        if with_multipliers.is_some() && !matches!(r.status, ripopt::SolveStatus::Optimal | ripopt::SolveStatus::Acceptable) {
+            let remaining = opt.max_seconds - t0.elapsed().as_secs_f64();
+            if remaining > 0.0 {
+                detail = format!("with the warm start's multipliers: {:?} after {} iterations; then without them: ", r.status, r.iterations);
+                let first = r.iterations;
+                let primal = SolveOptions { multipliers: None, max_seconds: remaining, max_iter: opt.max_iter.saturating_sub(first), ..opt.clone() };
+                r = ripopt::solve(&adapter, &Self::options(&primal, exact));
+                r.iterations += first;
+            }
+        }
         let seconds = t0.elapsed().as_secs_f64();
         use ripopt::SolveStatus as S;
         let status = match r.status {
@@ -304,8 +364,10 @@ impl NlpSolver for Ripopt {
             S::MaxIterations | S::MaxTimeExceeded => Status::Limit,
             other => Status::Failed(format!("{other:?}")),
         };
-        let multipliers = Multipliers { g: r.constraint_multipliers, z_l: r.bound_multipliers_lower, z_u: r.bound_multipliers_upper }.checked(nlp.n(), nlp.m());
-        SolveOutcome { status, objective: r.objective, x: r.x, iterations: r.iterations, seconds, detail: format!("{:?}", r.status), multipliers }
+        let multipliers = Multipliers { g: r.constraint_multipliers, z_l: r.bound_multipliers_lower, z_u: r.bound_multipliers_upper }
+            .checked(nlp.n(), nlp.m())
+            .map(|mu| with_fixed_bound_multipliers(nlp, &r.x, mu));
+        SolveOutcome { status, objective: r.objective, x: r.x, iterations: r.iterations, seconds, detail: format!("{detail}{:?}", r.status), multipliers }
     }
 }
 
