@@ -342,9 +342,12 @@ impl NlpSolver for Ripopt {
         }
         let adapter = Adapter { nlp, x0, exact };
         let t0 = Instant::now();
+        use ripopt::SolveStatus as S;
         let mut r = ripopt::solve(&adapter, &o);
         let mut detail = String::new();
-        if with_multipliers.is_some() && !matches!(r.status, ripopt::SolveStatus::Optimal | ripopt::SolveStatus::Acceptable) {
+        // a failure, not a limit: the iterations or the time are spent
+        let failed = !matches!(r.status, S::Optimal | S::Acceptable | S::StopAtTinyStep | S::MaxIterations | S::MaxTimeExceeded);
+        if with_multipliers.is_some() && failed {
             let remaining = opt.max_seconds - t0.elapsed().as_secs_f64();
             if remaining > 0.0 {
                 detail = format!("with the warm start's multipliers: {:?} after {} iterations; then without them: ", r.status, r.iterations);
@@ -355,7 +358,6 @@ impl NlpSolver for Ripopt {
             }
         }
         let seconds = t0.elapsed().as_secs_f64();
-        use ripopt::SolveStatus as S;
         let status = match r.status {
             S::Optimal => Status::Optimal,
             S::Acceptable | S::StopAtTinyStep => Status::Acceptable,
