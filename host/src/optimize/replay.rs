@@ -604,7 +604,7 @@ pub fn simulate_with_voltages(sol: &Solution) -> anyhow::Result<SimCheck> {
     let t0 = std::time::Instant::now();
     let mut c = simulate(sol)?;
     if sol.tr.s.motor.is_some() {
-        c.voltage = Some(voltage_check(sol));
+        c.voltage = Some(VoltageCheck::of(sol, c.period_s));
     }
     c.seconds = t0.elapsed().as_secs_f64();
     Ok(c)
