@@ -35,4 +35,4 @@ pub const MAX_ENVELOPE: usize = MAX_BODY + ENVELOPE_OVERHEAD;
 /// Version of the gait-table format (`TableHeader::format_version`).
 pub const FORMAT_VERSION: u16 = 1;
 /// Version of the wire protocol, reported in `Identity`.
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;

@@ -78,7 +78,23 @@ pub enum HostMsg {
     },
     /// Ask for [`DevMsg::Status`].
     GetStatus,
+    /// Set the drives' armature (protocol v3): per actuated joint, in the
+    /// table's joint order, the rotor inertia the joint sees through its
+    /// gear, `J_rotor·N²` (kg·m², or kg for a prismatic joint), finite and
+    /// in `[0, MAX_ARMATURE]`. It adds to the diagonal of the mass matrix
+    /// of the controller's model (computed torque, the Hold's torques). The
+    /// controller takes it in any mode but Track (while tracking it is
+    /// dropped and counted as a refused command).
+    SetArmature {
+        /// Armature per joint, `joint_count` entries.
+        armature: Vec<f32, MAX_JOINTS>,
+    },
 }
+
+/// The largest armature [`HostMsg::SetArmature`] takes, kg·m²: far above any
+/// legged robot's drive (a 1e-4 kg·m² rotor through a 100:1 gear is 1 kg·m²),
+/// so that a corrupted or mistyped value is refused, not applied.
+pub const MAX_ARMATURE: f32 = 10.0;
 
 /// Why the firmware refused a message. The discriminant is the wire code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -127,6 +143,8 @@ pub enum Reason {
     NoTable = 19,
     /// Not possible in the current mode.
     BadState = 20,
+    /// An armature that is negative or above [`MAX_ARMATURE`] (protocol v3).
+    BadArmature = 21,
 }
 
 /// What the controller is doing.

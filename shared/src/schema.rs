@@ -5,8 +5,8 @@
 //! the golden-byte tests then fail until they are updated on purpose. A table
 //! whose header carries another schema hash is refused (`SchemaMismatch`).
 
-/// Canonical text of the wire schema (protocol version 2).
-pub const SCHEMA: &str = "strider-wire v2
+/// Canonical text of the wire schema (protocol version 3).
+pub const SCHEMA: &str = "strider-wire v3
 envelope{seq:u16le,body:postcard,crc32:u32le}
 Interpolation=enum{CubicHermite}
 JointLimits{q_min:f32,q_max:f32,qd_max:f32,tau_max:f32}
@@ -14,8 +14,8 @@ TableHeader{format_version:u16,schema_hash:u32,model_hash:u32,joint_names_hash:u
 Gains{kp:f32,kd:f32}
 JointSample{q:f32,qd:f32,tau_ff:f32,gains:option<Gains>}
 Sample{t:f32,contacts:u8,joints:vec<JointSample;12>}
-HostMsg=enum{GetIdentity,Begin{upload_id:u16,header:TableHeader},Chunk{upload_id:u16,first:u16,samples:vec<Sample;8>},Commit{upload_id:u16,sample_count:u16,crc:u32},Abort{upload_id:u16},Start,Stop,Hold,Damp,SetGains{kp:vec<f32;12>,kd:vec<f32;12>},Heartbeat{counter:u32},ReadHeader,ReadSamples{first:u16,count:u8},GetStatus}
-Reason=enum{Malformed,FormatVersion,SchemaMismatch,ModelMismatch,JointCount,OverCapacity,Empty,NotFinite,BadLimits,JointLimit,VelocityLimit,TorqueLimit,TimeNotMonotonic,BadContacts,BadGains,NoUpload,Incomplete,CrcMismatch,Busy,NoTable,BadState}
+HostMsg=enum{GetIdentity,Begin{upload_id:u16,header:TableHeader},Chunk{upload_id:u16,first:u16,samples:vec<Sample;8>},Commit{upload_id:u16,sample_count:u16,crc:u32},Abort{upload_id:u16},Start,Stop,Hold,Damp,SetGains{kp:vec<f32;12>,kd:vec<f32;12>},Heartbeat{counter:u32},ReadHeader,ReadSamples{first:u16,count:u8},GetStatus,SetArmature{armature:vec<f32;12>}}
+Reason=enum{Malformed,FormatVersion,SchemaMismatch,ModelMismatch,JointCount,OverCapacity,Empty,NotFinite,BadLimits,JointLimit,VelocityLimit,TorqueLimit,TimeNotMonotonic,BadContacts,BadGains,NoUpload,Incomplete,CrcMismatch,Busy,NoTable,BadState,BadArmature}
 Mode=enum{Idle,Running,Holding,Damping,Stopped,Fault}
 Fault=enum{None,LinkTimeout,JointLimit,TorqueLimit,Unstable,NotFinite,Internal}
 TransitionCause=enum{Start,Hold,Damp,Stop,LinkTimeout,Tilt,Unstable,JointLimit,NotFinite,OutOfRange,SensorLost,Internal,TableEnded}

@@ -637,3 +637,61 @@ fn internal_fault_through_an_own_link_port() {
     p.commands.push_back(Command::Start);
     assert_eq!(ctl.step(&mut p, &m).mode, ControlMode::Damp);
 }
+
+/// `SetArmature` over the link gives the controller the same model as one
+/// built with the armature: the same computed torques, step for step, on a
+/// moving reference; it is taken in Idle and dropped (counted) in Track.
+#[test]
+fn set_armature_over_the_link_is_the_model_built_with_it() {
+    const A: f32 = 1e-4;
+    let arm = |a: f32| HostMsg::SetArmature { armature: HVec::from_slice(&[a; 12]).unwrap() };
+    let mut sent = Rig::new(Law::ComputedTorque);
+    assert!(all_acked(&sent.send(&arm(A))));
+    assert_eq!(sent.step().mode, ControlMode::Idle);
+    assert_eq!(sent.ctl.model().armature()[..6], [0.0; 6], "the base takes none");
+    assert_eq!(sent.ctl.model().armature()[6..], [A; 12]);
+    assert_eq!(sent.ctl.stats().refused_commands, 0);
+
+    let mut model = quadruped::model::<f32>().unwrap();
+    model.set_drive_armature(A).unwrap();
+    let config = ControlConfig::for_model(&model);
+    let built = strider_firmware::control::Controller::new(model, config, &quadruped::FOOT_FRAMES).unwrap();
+    let mut built = Rig { ctl: built, ..Rig::new(Law::ComputedTorque) };
+    let mut plain = Rig::new(Law::ComputedTorque);
+    built.step();
+    plain.step();
+    let t = table(0.4, 40, true, 0.05);
+    for r in [&mut sent, &mut built, &mut plain] {
+        assert!(all_acked(&r.upload(1, &t)));
+        r.step();
+        r.send(&HostMsg::Start);
+    }
+    let mut differs = 0.0f32;
+    for _ in 0..60 {
+        for r in [&mut sent, &mut built, &mut plain] {
+            r.heartbeat();
+        }
+        let (a, b, c) = (sent.step(), built.step(), plain.step());
+        assert_eq!(a.mode, ControlMode::Track);
+        assert_eq!(a.tau, b.tau, "at {} µs", sent.t_us);
+        differs = differs.max(a.tau.iter().zip(&c.tau).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max));
+    }
+    assert!(differs > 1e-4, "the armature changes the computed torques: at most {differs} N·m");
+
+    // while tracking: dropped, counted, the model unchanged
+    assert!(all_acked(&sent.send(&arm(2.0 * A))));
+    sent.heartbeat();
+    assert_eq!(sent.step().mode, ControlMode::Track);
+    assert_eq!(sent.ctl.stats().refused_commands, 1);
+    assert_eq!(sent.ctl.model().armature()[6..], [A; 12]);
+    // after Hold it is taken
+    assert!(all_acked(&sent.send(&HostMsg::Hold)));
+    sent.step();
+    assert!(all_acked(&sent.send(&arm(2.0 * A))));
+    sent.step();
+    assert_eq!(sent.ctl.model().armature()[6..], [2.0 * A; 12]);
+    // a wrong length straight to the controller changes nothing
+    assert!(sent.ctl.set_drive_armature(&[A; 11]).is_err());
+    assert!(sent.ctl.set_drive_armature(&[-A; 12]).is_err());
+    assert_eq!(sent.ctl.model().armature()[6..], [2.0 * A; 12]);
+}

@@ -26,6 +26,7 @@ use std::time::{Duration, Instant};
 use strider_host::emulate::pil::{self, PilOptions};
 use strider_host::emulate::trot_table::{trot_table, TrotParams};
 use strider_host::emulate::{run, EmulateOptions, EmulateReport, PlantKind};
+use strider_host::gait::GaitTable;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -75,29 +76,41 @@ fn compare(sil: &EmulateReport, pil: &EmulateReport) {
     assert_eq!((sil.missed_transitions, pil.missed_transitions), (0, 0));
 }
 
+/// `table` under `opts` in software in the loop and with the board in QEMU
+/// (300 s wall limit): both reports, after checking that the board did not
+/// fall and ended where software in the loop ended ([`compare`]). `None`
+/// (the test skipped) where QEMU or the target is missing outside CI.
+fn sil_and_pil(table: &GaitTable, opts: &EmulateOptions) -> Option<(EmulateReport, EmulateReport)> {
+    let elf = match board() {
+        Ok(e) => e,
+        Err(msg) => {
+            skip_or_fail(msg);
+            return None;
+        }
+    };
+    let sil = run(Some(table), opts).unwrap();
+    let mut o = PilOptions::new(elf);
+    o.wall_limit = Duration::from_secs(300);
+    let t0 = Instant::now();
+    let pil = pil::run(Some(table), opts, &o).unwrap();
+    let wall = t0.elapsed();
+    eprintln!("SIL: {sil:?}\nPIL ({wall:?} wall): {pil:?}");
+    assert!(!pil.fell, "{:?}", pil.fall_reason);
+    compare(&sil, &pil);
+    Some((sil, pil))
+}
+
 /// The constructed trot (`examples/quadruped-trot.json`, 0.46 s period) for
 /// five cycles (2.3 s of control time) with computed torque, the board in
 /// QEMU: not fallen, the same run as software in the loop, and the board's
 /// instructions per control step.
 #[test]
 fn pil_trot_5_cycles_in_qemu_matches_sil() {
-    let elf = match board() {
-        Ok(e) => e,
-        Err(msg) => return skip_or_fail(msg),
-    };
     let table = trot_table(&TrotParams::default());
     let opts = EmulateOptions { cycles: 5, watchdog: pil::BOARD_WATCHDOG, ..EmulateOptions::default() };
-    let sil = run(Some(&table), &opts).unwrap();
-    let mut o = PilOptions::new(elf);
-    o.wall_limit = Duration::from_secs(300);
-    let t0 = Instant::now();
-    let pil = pil::run(Some(&table), &opts, &o).unwrap();
-    let wall = t0.elapsed();
-    eprintln!("SIL: {sil:?}\nPIL ({wall:?} wall): {pil:?}");
-    assert!(!pil.fell, "{:?}", pil.fall_reason);
+    let Some((sil, pil)) = sil_and_pil(&table, &opts) else { return };
     assert_eq!(pil.final_mode, "Track");
     assert!(pil.cycles_completed >= 5, "{}", pil.cycles_completed);
-    compare(&sil, &pil);
     // every Track and Hold step was counted by the board, none in SIL
     assert!(sil.instructions_per_step.is_none());
     let track = pil.instructions_per_step.expect("instructions per Track step");
@@ -111,6 +124,46 @@ fn pil_trot_5_cycles_in_qemu_matches_sil() {
     // the JSON report has the key with --pil only
     assert!(serde_json::to_value(&pil).unwrap().get("instructions_per_step").is_some());
     assert!(serde_json::to_value(&sil).unwrap().get("instructions_per_step").is_none());
+}
+
+/// The trot optimized for geared drives (`examples/quadruped-trot-armature-demo.toml`,
+/// armature 1e-4 kg·m²) for two cycles with computed torque: the host sends
+/// the armature over the link (`SetArmature`) to the board as to software in
+/// the loop, and the board's run is SIL's to the last digit. (A board that
+/// ignored it would not be: with the armature the computed torques differ
+/// by more than 1e-4 N·m, `control_loop`'s
+/// `set_armature_over_the_link_is_the_model_built_with_it`.)
+#[test]
+fn pil_armature_trot_in_qemu_matches_sil() {
+    use strider_host::demo::ShippedSolution;
+    use strider_host::optimize::GaitProblem;
+    let sh: ShippedSolution = serde_json::from_str(include_str!("../../examples/quadruped-trot-armature-demo-solution.json")).unwrap();
+    let p = GaitProblem::from_toml(include_str!("../../examples/quadruped-trot-armature-demo.toml"), "trot").unwrap();
+    let table = sh.solution(&p).unwrap().gait_table();
+    let opts = EmulateOptions { cycles: 2, watchdog: pil::BOARD_WATCHDOG, armature: 1e-4, ..EmulateOptions::default() };
+    let Some((_, pil)) = sil_and_pil(&table, &opts) else { return };
+    assert!(pil.cycles_completed >= 2, "{}", pil.cycles_completed);
+}
+
+/// The constructed trot with the delay-tolerant knee gains and another kd
+/// on the other joints, two cycles: the
+/// host sends the gains over the link (`SetGains`), and the board's run is
+/// software in the loop's to the last digit.
+#[test]
+fn pil_gains_over_the_link_match_sil() {
+    let table = trot_table(&TrotParams::default());
+    let opts = EmulateOptions {
+        cycles: 2,
+        watchdog: pil::BOARD_WATCHDOG,
+        kd: Some(0.03),
+        knee_gains: Some(strider_firmware::control::config::DELAY_TOLERANT_KNEE),
+        ..EmulateOptions::default()
+    };
+    let Some((_, pil)) = sil_and_pil(&table, &opts) else { return };
+    assert!(pil.cycles_completed >= 2, "{}", pil.cycles_completed);
+    // the gains reached the board: with the defaults it is another run
+    let plain = run(Some(&table), &EmulateOptions { kd: Some(pil::BOARD_KD), knee_gains: None, ..opts.clone() }).unwrap();
+    assert!((plain.tracking_rms_all_rad - pil.tracking_rms_all_rad).abs() > 1e-6, "{} vs {}", plain.tracking_rms_all_rad, pil.tracking_rms_all_rad);
 }
 
 /// `--pil` with options the board was not built with is a named error,
@@ -140,13 +193,11 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         urdf: None,
         json: true,
     };
-    let soft = EmulateArgs { knee_gains: Some(strider_firmware::control::config::DELAY_TOLERANT_KNEE), ..args(LawArg::Ct, pil::BOARD_KD, false) };
+    // the gains and the armature go over the link (`SetGains`,
+    // `SetArmature`); a bad armature is the CLI's error
     for (a, named) in [
         (args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"),
-        (args(LawArg::Ct, 0.05, false), "--kd"),
-        (args(LawArg::Ct, pil::BOARD_KD, true), "--firmware-gains"),
-        (soft, "--knee-gains"),
-        (EmulateArgs { armature: 1e-4, ..args(LawArg::Ct, pil::BOARD_KD, false) }, "--armature"),
+        (args(LawArg::Pd, 0.05, true), "--mode pd"),
         (EmulateArgs { armature: -1.0, ..args(LawArg::Ct, pil::BOARD_KD, false) }, "--armature"),
     ] {
         let err = cli(a).unwrap_err();

@@ -237,6 +237,37 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
     pub fn model(&self) -> &Model<f32, NB, NV> {
         &self.model
     }
+
+    /// Sets the drives' armature (kg·m², or kg for a prismatic joint), one
+    /// per actuated joint in joint order (`v` index minus the base's 6),
+    /// on the controller's model ([`Model::set_armature`]). All or nothing:
+    /// a slice of another length, a negative or non-finite entry, or an
+    /// entry for a joint no drive turns (a spherical joint) leaves the
+    /// model as it was.
+    pub fn set_drive_armature(&mut self, armature: &[f32]) -> Result<(), ControlError> {
+        if armature.len() != self.nj {
+            return Err(ControlError::TooManyJoints);
+        }
+        if armature.iter().any(|a| !a.is_finite() || *a < 0.0) {
+            return Err(ControlError::Model(ModelError::BadArmature));
+        }
+        // every coordinate after the base belongs to one body; a joint no
+        // drive turns (more than 2 dofs) takes none. Checked before any is
+        // set, in place (a copy of the model would cost the step as much as
+        // the rest of it on the board)
+        let slice = |b: &crate::model::Body<f32>| armature.get(b.idx_v.saturating_sub(6)..b.idx_v.saturating_sub(6) + b.joint.nv());
+        for b in self.model.bodies.iter().skip(1) {
+            let a = slice(b).ok_or(ControlError::TooManyJoints)?;
+            if b.joint.nv() > 2 && a.iter().any(|x| *x != 0.0) {
+                return Err(ControlError::Model(ModelError::BadArmature));
+            }
+        }
+        for b in 1..self.model.bodies.len() {
+            let Some(a) = self.model.bodies.get(b).and_then(slice) else { break };
+            self.model.set_armature(b, a)?;
+        }
+        Ok(())
+    }
     /// The configuration.
     pub fn config(&self) -> &ControlConfig {
         &self.config
@@ -371,6 +402,14 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                     }
                     for (o, g) in self.config.kd.iter_mut().zip(kd.iter()) {
                         *o = *g;
+                    }
+                    continue;
+                }
+                Command::SetArmature { armature } => {
+                    // a model change while tracking would step the
+                    // computed torques: only outside Track
+                    if self.mode == ControlMode::Track || self.set_drive_armature(&armature).is_err() {
+                        self.stats.refused_commands = self.stats.refused_commands.wrapping_add(1);
                     }
                     continue;
                 }

@@ -27,7 +27,7 @@ use strider_shared::envelope::{decode_body, open, seal};
 use strider_shared::gait::{
     check_header, check_order, check_sample, samples_crc, Expect, GaitTable, JointLimits, Sample, TableError,
 };
-use strider_shared::msg::{DevMsg, HostMsg, Identity, Reason, Status, Telemetry, TableId};
+use strider_shared::msg::{DevMsg, HostMsg, Identity, Reason, Status, Telemetry, TableId, MAX_ARMATURE};
 use strider_shared::schema::SCHEMA_HASH;
 use strider_shared::{can::Class, FORMAT_VERSION, MAX_BODY, MAX_CHUNK_SAMPLES, MAX_FEET, MAX_JOINTS, MAX_SAMPLES, PROTOCOL_VERSION};
 
@@ -67,6 +67,12 @@ pub enum Command {
         kp: Vec<f32, MAX_JOINTS>,
         /// Derivative gains.
         kd: Vec<f32, MAX_JOINTS>,
+    },
+    /// The drives' armature, one per joint (kg·m²), checked finite and in
+    /// `[0, MAX_ARMATURE]`: see [`HostMsg::SetArmature`].
+    SetArmature {
+        /// Armature per joint.
+        armature: Vec<f32, MAX_JOINTS>,
     },
 }
 
@@ -305,6 +311,17 @@ impl Link {
                     self.reply(Reply::Refuse(seq, TableError { reason: Reason::BadGains, sample: None, joint }));
                 } else {
                     self.command(seq, Command::SetGains { kp, kd });
+                }
+            }
+            HostMsg::SetArmature { armature } => {
+                if armature.len() != usize::from(self.config.joint_count) {
+                    self.reply(Reply::Refuse(seq, TableError::table(Reason::JointCount)));
+                } else if let Some(j) = armature.iter().position(|a| !a.is_finite()) {
+                    self.reply(Reply::Refuse(seq, TableError { reason: Reason::NotFinite, sample: None, joint: u8::try_from(j).ok() }));
+                } else if let Some(j) = armature.iter().position(|a| !(0.0..=MAX_ARMATURE).contains(a)) {
+                    self.reply(Reply::Refuse(seq, TableError { reason: Reason::BadArmature, sample: None, joint: u8::try_from(j).ok() }));
+                } else {
+                    self.command(seq, Command::SetArmature { armature });
                 }
             }
             HostMsg::Heartbeat { .. } => self.reply(Reply::Ack(seq)),

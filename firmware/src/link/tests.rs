@@ -253,3 +253,25 @@ fn late_begin_of_a_committed_upload_is_harmless() {
     assert_eq!(r.link.status().receiving, None);
     assert_eq!(r.link.active_table(), Some(&t));
 }
+
+#[test]
+fn set_armature_is_checked_then_queued() {
+    let mut r = Rig::new();
+    let arm = |v: &[f32]| HostMsg::SetArmature { armature: Vec::from_slice(v).unwrap() };
+    let mut good = [1e-4f32; 12];
+    good[11] = MAX_ARMATURE;
+    assert!(is_ack(&r.one(&arm(&good))));
+    assert_eq!(r.link.take_command(), Some(Command::SetArmature { armature: Vec::from_slice(&good).unwrap() }));
+    // refused, and nothing reaches the control loop
+    assert_eq!(reason(&r.one(&arm(&[1e-4; 11]))), Some((Reason::JointCount, None, None)));
+    let mut bad = [1e-4f32; 12];
+    bad[3] = f32::NAN;
+    assert_eq!(reason(&r.one(&arm(&bad))), Some((Reason::NotFinite, None, Some(3))));
+    bad[3] = -1e-6;
+    assert_eq!(reason(&r.one(&arm(&bad))), Some((Reason::BadArmature, None, Some(3))));
+    bad[3] = MAX_ARMATURE * 1.01;
+    assert_eq!(reason(&r.one(&arm(&bad))), Some((Reason::BadArmature, None, Some(3))));
+    bad[3] = f32::INFINITY;
+    assert_eq!(reason(&r.one(&arm(&bad))), Some((Reason::NotFinite, None, Some(3))));
+    assert_eq!(r.link.take_command(), None);
+}

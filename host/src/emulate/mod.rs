@@ -361,6 +361,49 @@ pub trait Firmware {
     }
 }
 
+/// The controller's configuration for `opts` on `model`: the firmware's
+/// defaults ([`ControlConfig::for_model`]), then `opts.kd`, `opts.knee_gains`
+/// and `opts.configure`.
+fn control_config(opts: &EmulateOptions, model: &strider_firmware::model::Model<f32, { robot::EMU_NB }, NV>) -> ControlConfig {
+    let mut config = ControlConfig::for_model(model);
+    if let Some(kd) = opts.kd {
+        config.kd = [kd; strider_shared::MAX_JOINTS];
+    }
+    if let Some((kp, kd)) = opts.knee_gains {
+        for k in opts.robot.knees(model) {
+            if let (Some(p), Some(d)) = (config.kp.get_mut(k), config.kd.get_mut(k)) {
+                (*p, *d) = (kp, kd);
+            }
+        }
+    }
+    if let Some(f) = opts.configure {
+        f(&mut config);
+    }
+    config
+}
+
+/// The messages that configure the firmware's controller for `opts` before
+/// it holds the robot: the drives' armature (`SetArmature`, when not zero)
+/// and the joint gains (`SetGains`, when they are not the firmware's
+/// defaults). Software in the loop is built with the same gains and gets
+/// them again; the board in processor-in-the-loop runs gets them only so,
+/// and both runs take the same steps.
+fn configuration_messages(opts: &EmulateOptions) -> anyhow::Result<Vec<(&'static str, HostMsg)>> {
+    // every emulated robot has a 6-dof base and NV − 6 drives
+    const NJ: usize = NV - 6;
+    let wire = |x: &[f32]| heapless::Vec::from_slice(x).map_err(|_| anyhow::anyhow!("{NJ} joints: more than the wire carries"));
+    let mut out = Vec::new();
+    if opts.armature != 0.0 {
+        out.push(("SetArmature", HostMsg::SetArmature { armature: wire(&[opts.armature as f32; NJ])? }));
+    }
+    let (model, _) = opts.robot.firmware_model(0.0)?;
+    let (want, built) = (control_config(opts, &model), ControlConfig::for_model(&model));
+    if want.kp[..NJ] != built.kp[..NJ] || want.kd[..NJ] != built.kd[..NJ] {
+        out.push(("SetGains", HostMsg::SetGains { kp: wire(&want.kp[..NJ])?, kd: wire(&want.kd[..NJ])? }));
+    }
+    Ok(out)
+}
+
 /// Software in the loop: the firmware's controller and link built for the host.
 pub struct Sil {
     link: Box<Link>,
@@ -371,22 +414,12 @@ pub struct Sil {
 impl Sil {
     /// The controller (law, gains per `opts`) in Idle and its link.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
-        let (fw_model, feet) = opts.robot.firmware_model(opts.armature as f32)?;
+        // the model as the firmware is built, without armature: the host
+        // sends `opts.armature` over the link (`SetArmature`), as it does
+        // to the board in processor-in-the-loop runs
+        let (fw_model, feet) = opts.robot.firmware_model(0.0)?;
         let cfg = opts.robot.link_config(&fw_model, opts.watchdog.as_micros() as u64)?;
-        let mut config = ControlConfig::for_model(&fw_model);
-        if let Some(kd) = opts.kd {
-            config.kd = [kd; strider_shared::MAX_JOINTS];
-        }
-        if let Some((kp, kd)) = opts.knee_gains {
-            for k in opts.robot.knees(&fw_model) {
-                if let (Some(p), Some(d)) = (config.kp.get_mut(k), config.kd.get_mut(k)) {
-                    (*p, *d) = (kp, kd);
-                }
-            }
-        }
-        if let Some(f) = opts.configure {
-            f(&mut config);
-        }
+        let config = control_config(opts, &fw_model);
         let mut ctl = Controller::new(fw_model, config, &feet).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
         ctl.set_law(opts.law);
         Ok(Sil { link: Box::new(Link::new(cfg)), end: Box::new(SerialEnd::new()), ctl: Box::new(ctl) })
@@ -846,6 +879,9 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         ..UploadOptions::default()
     };
     let mut session = Session::with_first_seq(&mut rig.transport, (ids >> 48) as u16);
+    for (name, msg) in configuration_messages(opts)? {
+        session.request(Stage::Request(name), msg, &uopts)?;
+    }
     // the firmware's first step is at t = 0: hold the standing posture
     session.request(Stage::Request("Hold"), HostMsg::Hold, &uopts)?;
     let stand = Duration::from_secs_f64(opts.stand_s.max(0.0));

@@ -462,32 +462,28 @@ impl Firmware for Pil {
     }
 }
 
-/// `Err` naming the option when `opts` asks for a controller other than the
-/// one the board firmware is built with (computed torque, kd [`BOARD_KD`]).
+/// `Err` naming the option when `opts` asks for what the board firmware
+/// cannot be told over the link: another law than computed torque, or
+/// another robot than the built-in quadruped. (The gains and the drives'
+/// armature reach it as `SetGains` and `SetArmature`.)
 pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
     if opts.law != Law::ComputedTorque {
         bail!("--pil runs the board firmware's law, computed torque; --mode pd is software in the loop only");
     }
-    if opts.knee_gains.is_some() {
-        bail!("--pil runs the board firmware's gains; --knee-gains is software in the loop only");
-    }
-    if opts.armature != 0.0 {
-        bail!("--pil runs the board firmware's model, which has no armature; --armature is software in the loop only");
-    }
     if opts.robot != super::EmuRobot::Quadruped {
         bail!("--pil runs the board firmware, which carries the built-in quadruped only; --urdf is software in the loop only");
-    }
-    if opts.kd != Some(BOARD_KD) {
-        bail!("--pil runs the board firmware's gains (kd = {BOARD_KD} N·m·s/rad, the control crate's default); --kd and --firmware-gains are software in the loop only");
     }
     Ok(())
 }
 
 /// Runs the scenario of [`super::run`] with the board firmware in QEMU.
 ///
-/// The board's controller is the one it was built with: computed torque, kd
-/// [`BOARD_KD`], the default damping, watchdog [`BOARD_WATCHDOG`]. Options that would
-/// need another firmware build are errors (`--mode pd`, another `--kd`);
+/// The board's controller is the one it was built with (computed torque,
+/// kd [`BOARD_KD`], the default damping, watchdog [`BOARD_WATCHDOG`]),
+/// configured over the link as software in the loop is built: the joint
+/// gains of `opts` (`kd`, `knee_gains`, and the gains `configure` sets; its
+/// other settings stay the board's) and the drives' armature. Options that
+/// would need another firmware build are errors (`--mode pd`, `--urdf`);
 /// `opts.watchdog` is taken as the board's.
 pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions, o: &PilOptions) -> anyhow::Result<EmulateReport> {
     check(opts)?;
