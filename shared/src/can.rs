@@ -15,7 +15,7 @@
 //! |---------|-----------|----------|
 //! | `0x010` | host → fw | Stop, Hold, Damp, Abort, Heartbeat |
 //! | `0x080` | fw → host | Ack, Refuse, Identity, Header, Samples, Status |
-//! | `0x200` | host → fw | GetIdentity, Begin, Commit, Start, SetGains, ReadHeader, ReadSamples, GetStatus, SetArmature |
+//! | `0x200` | host → fw | GetIdentity, Begin, Commit, Start, SetGains, ReadHeader, ReadSamples, GetStatus, SetArmature, SetLaw |
 //! | `0x280` | fw → host | Telemetry |
 //! | `0x300` | host → fw | Chunk (table data) |
 

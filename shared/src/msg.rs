@@ -89,6 +89,22 @@ pub enum HostMsg {
         /// Armature per joint, `joint_count` entries.
         armature: Vec<f32, MAX_JOINTS>,
     },
+    /// Set the torque law (protocol v3). The controller takes it in any mode
+    /// but Track (while tracking it is dropped and counted as a refused
+    /// command).
+    SetLaw {
+        /// The law.
+        law: ControlLaw,
+    },
+}
+
+/// The torque law of [`HostMsg::SetLaw`] (protocol v3; the tag is the wire code).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ControlLaw {
+    /// Decentralized PD with the table's feed-forward torques (the paper's Fig. 5).
+    PdFeedForward,
+    /// Centralized computed torque with the model (Fig. 6).
+    ComputedTorque,
 }
 
 /// The largest armature [`HostMsg::SetArmature`] takes, kg·m²: far above any

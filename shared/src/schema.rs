@@ -14,7 +14,8 @@ TableHeader{format_version:u16,schema_hash:u32,model_hash:u32,joint_names_hash:u
 Gains{kp:f32,kd:f32}
 JointSample{q:f32,qd:f32,tau_ff:f32,gains:option<Gains>}
 Sample{t:f32,contacts:u8,joints:vec<JointSample;12>}
-HostMsg=enum{GetIdentity,Begin{upload_id:u16,header:TableHeader},Chunk{upload_id:u16,first:u16,samples:vec<Sample;8>},Commit{upload_id:u16,sample_count:u16,crc:u32},Abort{upload_id:u16},Start,Stop,Hold,Damp,SetGains{kp:vec<f32;12>,kd:vec<f32;12>},Heartbeat{counter:u32},ReadHeader,ReadSamples{first:u16,count:u8},GetStatus,SetArmature{armature:vec<f32;12>}}
+HostMsg=enum{GetIdentity,Begin{upload_id:u16,header:TableHeader},Chunk{upload_id:u16,first:u16,samples:vec<Sample;8>},Commit{upload_id:u16,sample_count:u16,crc:u32},Abort{upload_id:u16},Start,Stop,Hold,Damp,SetGains{kp:vec<f32;12>,kd:vec<f32;12>},Heartbeat{counter:u32},ReadHeader,ReadSamples{first:u16,count:u8},GetStatus,SetArmature{armature:vec<f32;12>},SetLaw{law:ControlLaw}}
+ControlLaw=enum{PdFeedForward,ComputedTorque}
 Reason=enum{Malformed,FormatVersion,SchemaMismatch,ModelMismatch,JointCount,OverCapacity,Empty,NotFinite,BadLimits,JointLimit,VelocityLimit,TorqueLimit,TimeNotMonotonic,BadContacts,BadGains,NoUpload,Incomplete,CrcMismatch,Busy,NoTable,BadState,BadArmature}
 Mode=enum{Idle,Running,Holding,Damping,Stopped,Fault}
 Fault=enum{None,LinkTimeout,JointLimit,TorqueLimit,Unstable,NotFinite,Internal}

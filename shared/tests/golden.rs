@@ -55,7 +55,7 @@ macro_rules! golden {
     };
 }
 
-golden!(schema_hash, SCHEMA_HASH.to_le_bytes(), "80 bc 35 8c");
+golden!(schema_hash, SCHEMA_HASH.to_le_bytes(), "0c 56 a7 c9");
 golden!(host_get_identity, HostMsg::GetIdentity, "00");
 golden!(host_begin, HostMsg::Begin { upload_id: 7, header: header() }, "01 07 01 f8 ac d1 91 01 ef fd b6 f5 0d ac 02 01 04 c8 01 00 00 00 3f 01 00 01 00 00 80 bf 00 00 80 3f 00 00 20 41 00 00 a0 41");
 golden!(host_chunk, HostMsg::Chunk { upload_id: 7, first: 130, samples: { let mut v = Vec::new(); v.push(sample()).unwrap(); v } }, "02 07 82 01 01 00 00 80 3e 09 02 00 00 00 3f 00 00 80 bf 00 00 00 40 00 00 00 00 00 00 00 00 00 00 00 00 00 01 00 00 c8 42 00 00 80 3f");
@@ -66,6 +66,7 @@ golden!(host_stop, HostMsg::Stop, "06");
 golden!(host_hold, HostMsg::Hold, "07");
 golden!(host_damp, HostMsg::Damp, "08");
 golden!(host_set_gains, HostMsg::SetGains { kp: Vec::from_slice(&[50.0]).unwrap(), kd: Vec::from_slice(&[0.5]).unwrap() }, "09 01 00 00 48 42 01 00 00 00 3f");
+golden!(host_set_law, HostMsg::SetLaw { law: ControlLaw::PdFeedForward }, "0f 00");
 golden!(host_set_armature, HostMsg::SetArmature { armature: Vec::from_slice(&[1e-4]).unwrap() }, "0e 01 17 b7 d1 38");
 golden!(host_heartbeat, HostMsg::Heartbeat { counter: 1000 }, "0a e8 07");
 golden!(host_read_header, HostMsg::ReadHeader, "0b");

@@ -695,3 +695,29 @@ fn set_armature_over_the_link_is_the_model_built_with_it() {
     assert!(sent.ctl.set_drive_armature(&[-A; 12]).is_err());
     assert_eq!(sent.ctl.model().armature()[6..], [2.0 * A; 12]);
 }
+
+/// `SetLaw` switches the torque law outside Track and is dropped (counted)
+/// while tracking.
+#[test]
+fn set_law_over_the_link_switches_outside_track() {
+    use strider_shared::msg::ControlLaw;
+    let mut r = Rig::new(Law::ComputedTorque);
+    assert!(all_acked(&r.send(&HostMsg::SetLaw { law: ControlLaw::PdFeedForward })));
+    r.step();
+    assert_eq!(r.ctl.config().law, Law::PdFeedForward);
+    assert!(all_acked(&r.upload(1, &table(0.4, 40, true, 0.05))));
+    r.step();
+    r.send(&HostMsg::Start);
+    assert_eq!(r.step().mode, ControlMode::Track);
+    let out = r.step();
+    assert!(out.zmp.is_none(), "PD computes no ZMP");
+    assert!(all_acked(&r.send(&HostMsg::SetLaw { law: ControlLaw::ComputedTorque })));
+    r.heartbeat();
+    assert_eq!(r.step().mode, ControlMode::Track);
+    assert_eq!((r.ctl.config().law, r.ctl.stats().refused_commands), (Law::PdFeedForward, 1));
+    assert!(all_acked(&r.send(&HostMsg::Hold)));
+    r.step();
+    assert!(all_acked(&r.send(&HostMsg::SetLaw { law: ControlLaw::ComputedTorque })));
+    r.step();
+    assert_eq!(r.ctl.config().law, Law::ComputedTorque);
+}

@@ -166,6 +166,19 @@ fn pil_gains_over_the_link_match_sil() {
     assert!((plain.tracking_rms_all_rad - pil.tracking_rms_all_rad).abs() > 1e-6, "{} vs {}", plain.tracking_rms_all_rad, pil.tracking_rms_all_rad);
 }
 
+/// The constructed trot under PD with the table's feed-forward torques, two
+/// cycles: the host switches the board's law over the link (`SetLaw`), and
+/// the board's run is software in the loop's to the last digit.
+#[test]
+fn pil_pd_trot_matches_sil() {
+    use strider_firmware::control::Law;
+    let table = trot_table(&TrotParams::default());
+    let opts = EmulateOptions { cycles: 2, watchdog: pil::BOARD_WATCHDOG, law: Law::PdFeedForward, ..EmulateOptions::default() };
+    let Some((_, pil)) = sil_and_pil(&table, &opts) else { return };
+    assert_eq!(pil.law, "PdFeedForward");
+    assert!(pil.cycles_completed >= 2, "{}", pil.cycles_completed);
+}
+
 /// `--pil` with options the board was not built with is a named error,
 /// before QEMU or a build is needed.
 #[test]
@@ -193,11 +206,10 @@ fn pil_refuses_options_the_board_was_not_built_with() {
         urdf: None,
         json: true,
     };
-    // the gains and the armature go over the link (`SetGains`,
-    // `SetArmature`); a bad armature is the CLI's error
+    // the law, the gains and the armature go over the link (`SetLaw`,
+    // `SetGains`, `SetArmature`); a bad armature is the CLI's error
     for (a, named) in [
-        (args(LawArg::Pd, pil::BOARD_KD, false), "--mode pd"),
-        (args(LawArg::Pd, 0.05, true), "--mode pd"),
+        (EmulateArgs { urdf: Some(PathBuf::from("/nonexistent/solo12.urdf")), ..args(LawArg::Pd, pil::BOARD_KD, false) }, "--urdf"),
         (EmulateArgs { armature: -1.0, ..args(LawArg::Ct, pil::BOARD_KD, false) }, "--armature"),
     ] {
         let err = cli(a).unwrap_err();

@@ -24,7 +24,7 @@ use crate::model::{Data, Joint, Model, ModelError};
 use crate::spatial::Vec3;
 use heapless::{Deque, Vec};
 use strider_shared::gait::GaitTable;
-use strider_shared::msg::{Fault, TableId, TransitionCause};
+use strider_shared::msg::{ControlLaw, Fault, TableId, TransitionCause};
 use strider_shared::{MAX_FEET, MAX_JOINTS};
 
 /// Transitions the controller keeps (oldest dropped first).
@@ -410,6 +410,17 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                     // computed torques: only outside Track
                     if self.mode == ControlMode::Track || self.set_drive_armature(&armature).is_err() {
                         self.stats.refused_commands = self.stats.refused_commands.wrapping_add(1);
+                    }
+                    continue;
+                }
+                Command::SetLaw(law) => {
+                    if self.mode == ControlMode::Track {
+                        self.stats.refused_commands = self.stats.refused_commands.wrapping_add(1);
+                    } else {
+                        self.set_law(match law {
+                            ControlLaw::PdFeedForward => Law::PdFeedForward,
+                            ControlLaw::ComputedTorque => Law::ComputedTorque,
+                        });
                     }
                     continue;
                 }

@@ -27,7 +27,7 @@ use strider_shared::envelope::{decode_body, open, seal};
 use strider_shared::gait::{
     check_header, check_order, check_sample, samples_crc, Expect, GaitTable, JointLimits, Sample, TableError,
 };
-use strider_shared::msg::{DevMsg, HostMsg, Identity, Reason, Status, Telemetry, TableId, MAX_ARMATURE};
+use strider_shared::msg::{ControlLaw, DevMsg, HostMsg, Identity, Reason, Status, Telemetry, TableId, MAX_ARMATURE};
 use strider_shared::schema::SCHEMA_HASH;
 use strider_shared::{can::Class, FORMAT_VERSION, MAX_BODY, MAX_CHUNK_SAMPLES, MAX_FEET, MAX_JOINTS, MAX_SAMPLES, PROTOCOL_VERSION};
 
@@ -74,6 +74,8 @@ pub enum Command {
         /// Armature per joint.
         armature: Vec<f32, MAX_JOINTS>,
     },
+    /// The torque law: see [`HostMsg::SetLaw`].
+    SetLaw(ControlLaw),
 }
 
 /// Counters of what the link received.
@@ -324,6 +326,7 @@ impl Link {
                     self.command(seq, Command::SetArmature { armature });
                 }
             }
+            HostMsg::SetLaw { law } => self.command(seq, Command::SetLaw(law)),
             HostMsg::Heartbeat { .. } => self.reply(Reply::Ack(seq)),
             HostMsg::ReadHeader => {
                 if self.store.active().is_some() {

@@ -275,3 +275,11 @@ fn set_armature_is_checked_then_queued() {
     assert_eq!(reason(&r.one(&arm(&bad))), Some((Reason::NotFinite, None, Some(3))));
     assert_eq!(r.link.take_command(), None);
 }
+
+#[test]
+fn set_law_is_queued() {
+    let mut r = Rig::new();
+    assert!(is_ack(&r.one(&HostMsg::SetLaw { law: ControlLaw::PdFeedForward })));
+    assert_eq!(r.link.take_command(), Some(Command::SetLaw(ControlLaw::PdFeedForward)));
+    assert_eq!(r.link.take_command(), None);
+}

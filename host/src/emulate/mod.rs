@@ -42,7 +42,7 @@ use strider_firmware::control::{quadruped, ControlConfig, Controller, Law, Measu
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 use strider_shared::gait::{Sample, TableHeader};
-use strider_shared::msg::HostMsg;
+use strider_shared::msg::{ControlLaw, HostMsg};
 
 use crate::gait::GaitTable;
 use crate::robots::quadruped as builtin;
@@ -382,22 +382,31 @@ fn control_config(opts: &EmulateOptions, model: &strider_firmware::model::Model<
     config
 }
 
-/// The messages that configure the firmware's controller for `opts` before
-/// it holds the robot: the drives' armature (`SetArmature`, when not zero)
-/// and the joint gains (`SetGains`, when they are not the firmware's
-/// defaults). Software in the loop is built with the same gains and gets
-/// them again; the board in processor-in-the-loop runs gets them only so,
-/// and both runs take the same steps.
+/// The messages that configure the firmware's controller for `opts` once it
+/// holds the robot: the torque law (`SetLaw`, when it is not the
+/// firmware's default, computed torque), the drives' armature
+/// (`SetArmature`, when not zero) and the joint gains (`SetGains`, when
+/// they are not the firmware's defaults). Software in the loop ([`Sil`]) is
+/// built as the board is and gets them the same way, so both runs take the
+/// same steps: a few steps of `Hold` with the firmware's law and gains
+/// before the messages arrive.
 fn configuration_messages(opts: &EmulateOptions) -> anyhow::Result<Vec<(&'static str, HostMsg)>> {
     // every emulated robot has a 6-dof base and NV − 6 drives
     const NJ: usize = NV - 6;
     let wire = |x: &[f32]| heapless::Vec::from_slice(x).map_err(|_| anyhow::anyhow!("{NJ} joints: more than the wire carries"));
     let mut out = Vec::new();
+    let (model, _) = opts.robot.firmware_model(0.0)?;
+    let (want, built) = (control_config(opts, &model), ControlConfig::for_model(&model));
+    if opts.law != built.law {
+        let law = match opts.law {
+            Law::PdFeedForward => ControlLaw::PdFeedForward,
+            Law::ComputedTorque => ControlLaw::ComputedTorque,
+        };
+        out.push(("SetLaw", HostMsg::SetLaw { law }));
+    }
     if opts.armature != 0.0 {
         out.push(("SetArmature", HostMsg::SetArmature { armature: wire(&[opts.armature as f32; NJ])? }));
     }
-    let (model, _) = opts.robot.firmware_model(0.0)?;
-    let (want, built) = (control_config(opts, &model), ControlConfig::for_model(&model));
     if want.kp[..NJ] != built.kp[..NJ] || want.kd[..NJ] != built.kd[..NJ] {
         out.push(("SetGains", HostMsg::SetGains { kp: wire(&want.kp[..NJ])?, kd: wire(&want.kd[..NJ])? }));
     }
@@ -414,14 +423,16 @@ pub struct Sil {
 impl Sil {
     /// The controller (law, gains per `opts`) in Idle and its link.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
-        // the model as the firmware is built, without armature: the host
-        // sends `opts.armature` over the link (`SetArmature`), as it does
-        // to the board in processor-in-the-loop runs
+        // the controller as the firmware is built: its model without
+        // armature, its law and gains; the host sends `opts`' law, gains and
+        // armature over the link ([`configuration_messages`]), as it does to
+        // the board in processor-in-the-loop runs. `opts.configure`'s other
+        // settings are this build's.
         let (fw_model, feet) = opts.robot.firmware_model(0.0)?;
         let cfg = opts.robot.link_config(&fw_model, opts.watchdog.as_micros() as u64)?;
-        let config = control_config(opts, &fw_model);
-        let mut ctl = Controller::new(fw_model, config, &feet).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
-        ctl.set_law(opts.law);
+        let built = ControlConfig::for_model(&fw_model);
+        let config = ControlConfig { law: built.law, kp: built.kp, kd: built.kd, ..control_config(opts, &fw_model) };
+        let ctl = Controller::new(fw_model, config, &feet).map_err(|e| anyhow::anyhow!("controller: {e:?}"))?;
         Ok(Sil { link: Box::new(Link::new(cfg)), end: Box::new(SerialEnd::new()), ctl: Box::new(ctl) })
     }
 }
@@ -879,11 +890,13 @@ pub fn run_with<F: Firmware>(fw: F, table: Option<&GaitTable>, opts: &EmulateOpt
         ..UploadOptions::default()
     };
     let mut session = Session::with_first_seq(&mut rig.transport, (ids >> 48) as u16);
+    // the firmware's first step is at t = 0: hold the standing posture
+    session.request(Stage::Request("Hold"), HostMsg::Hold, &uopts)?;
+    // then configure the controller, holding (in Idle the robot has no
+    // torque, and on a lossy line the requests can take tens of ms)
     for (name, msg) in configuration_messages(opts)? {
         session.request(Stage::Request(name), msg, &uopts)?;
     }
-    // the firmware's first step is at t = 0: hold the standing posture
-    session.request(Stage::Request("Hold"), HostMsg::Hold, &uopts)?;
     let stand = Duration::from_secs_f64(opts.stand_s.max(0.0));
     let mut counter = 0u32;
     let beat = |session: &mut Session<_>, counter: &mut u32, d: Duration| -> anyhow::Result<()> {

@@ -47,7 +47,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context};
 use strider_firmware::control::mode::ControlMode;
 use strider_firmware::control::robot_bus::{decode_torques, encode_state, state_len, torque_len, TorqueFrame};
-use strider_firmware::control::{quadruped, ControlConfig, Law, Measurement};
+use strider_firmware::control::{quadruped, ControlConfig, Measurement};
 use strider_shared::envelope::{open, unseal};
 use strider_shared::msg::{DevMsg, Telemetry};
 use strider_shared::serial::{encode, encoded_max, Decoder};
@@ -463,13 +463,10 @@ impl Firmware for Pil {
 }
 
 /// `Err` naming the option when `opts` asks for what the board firmware
-/// cannot be told over the link: another law than computed torque, or
-/// another robot than the built-in quadruped. (The gains and the drives'
-/// armature reach it as `SetGains` and `SetArmature`.)
+/// cannot be told over the link: another robot than the built-in
+/// quadruped. (The law, the gains and the drives' armature reach it as
+/// `SetLaw`, `SetGains` and `SetArmature`.)
 pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
-    if opts.law != Law::ComputedTorque {
-        bail!("--pil runs the board firmware's law, computed torque; --mode pd is software in the loop only");
-    }
     if opts.robot != super::EmuRobot::Quadruped {
         bail!("--pil runs the board firmware, which carries the built-in quadruped only; --urdf is software in the loop only");
     }
@@ -480,10 +477,10 @@ pub fn check(opts: &EmulateOptions) -> anyhow::Result<()> {
 ///
 /// The board's controller is the one it was built with (computed torque,
 /// kd [`BOARD_KD`], the default damping, watchdog [`BOARD_WATCHDOG`]),
-/// configured over the link as software in the loop is built: the joint
-/// gains of `opts` (`kd`, `knee_gains`, and the gains `configure` sets; its
-/// other settings stay the board's) and the drives' armature. Options that
-/// would need another firmware build are errors (`--mode pd`, `--urdf`);
+/// configured over the link as software in the loop is built: the law, the
+/// joint gains of `opts` (`kd`, `knee_gains`, and the gains `configure`
+/// sets; its other settings stay the board's) and the drives' armature. An
+/// option that would need another firmware build is an error (`--urdf`);
 /// `opts.watchdog` is taken as the board's.
 pub fn run(table: Option<&GaitTable>, opts: &EmulateOptions, o: &PilOptions) -> anyhow::Result<EmulateReport> {
     check(opts)?;
