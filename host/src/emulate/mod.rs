@@ -421,7 +421,9 @@ pub struct Sil {
 }
 
 impl Sil {
-    /// The controller (law, gains per `opts`) in Idle and its link.
+    /// The controller in Idle, as the firmware is built (its law, gains and
+    /// model; `opts.configure`'s other settings), and its link. `opts`' law,
+    /// gains and armature reach it as messages ([`run_with`] sends them).
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
         // the controller as the firmware is built: its model without
         // armature, its law and gains; the host sends `opts`' law, gains and
@@ -544,7 +546,8 @@ fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 impl Device {
-    /// The standing robot with the firmware (software in the loop) in Idle.
+    /// The standing robot with the firmware (software in the loop) in Idle,
+    /// as [`Sil::new`] builds it.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
         Device::with_firmware(Sil::new(opts)?, opts)
     }
@@ -754,7 +757,8 @@ pub struct Rig<F: Firmware = Sil> {
 }
 
 impl Rig {
-    /// A standing robot, the firmware (software in the loop) Idle, faults per `opts`.
+    /// A standing robot, the firmware (software in the loop, as [`Sil::new`]
+    /// builds it) Idle, faults per `opts`.
     pub fn new(opts: &EmulateOptions) -> anyhow::Result<Self> {
         Rig::with_firmware(Sil::new(opts)?, opts)
     }
