@@ -2,6 +2,7 @@
 
 use crate::energy::ActuatorLine;
 use crate::model::Model;
+use strider_shared::msg::ControlLaw;
 use strider_shared::MAX_JOINTS;
 
 /// Which torque law tracks the reference.
@@ -14,6 +15,25 @@ pub enum Law {
     /// acceleration `q̈_ref + K_p' e + K_d' ė`, RNEA, and the contact forces that
     /// make the unactuated base rows hold (see [`super::computed_torque`]).
     ComputedTorque,
+}
+
+/// The law as the wire carries it (`HostMsg::SetLaw`).
+impl From<ControlLaw> for Law {
+    fn from(l: ControlLaw) -> Self {
+        match l {
+            ControlLaw::PdFeedForward => Law::PdFeedForward,
+            ControlLaw::ComputedTorque => Law::ComputedTorque,
+        }
+    }
+}
+
+impl From<Law> for ControlLaw {
+    fn from(l: Law) -> Self {
+        match l {
+            Law::PdFeedForward => ControlLaw::PdFeedForward,
+            Law::ComputedTorque => ControlLaw::ComputedTorque,
+        }
+    }
 }
 
 /// Computed torque: what the base's desired acceleration is.

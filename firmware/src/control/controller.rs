@@ -24,7 +24,7 @@ use crate::model::{Data, Joint, Model, ModelError};
 use crate::spatial::Vec3;
 use heapless::{Deque, Vec};
 use strider_shared::gait::GaitTable;
-use strider_shared::msg::{ControlLaw, Fault, TableId, TransitionCause};
+use strider_shared::msg::{Fault, TableId, TransitionCause};
 use strider_shared::{MAX_FEET, MAX_JOINTS};
 
 /// Transitions the controller keeps (oldest dropped first).
@@ -417,10 +417,7 @@ impl<const NB: usize, const NV: usize> Controller<NB, NV> {
                     if self.mode == ControlMode::Track {
                         self.stats.refused_commands = self.stats.refused_commands.wrapping_add(1);
                     } else {
-                        self.set_law(match law {
-                            ControlLaw::PdFeedForward => Law::PdFeedForward,
-                            ControlLaw::ComputedTorque => Law::ComputedTorque,
-                        });
+                        self.set_law(law.into());
                     }
                     continue;
                 }

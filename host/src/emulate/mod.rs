@@ -42,7 +42,7 @@ use strider_firmware::control::{quadruped, ControlConfig, Controller, Law, Measu
 use strider_firmware::link::serial::{SerialEnd, SERIAL_FRAME_MAX};
 use strider_firmware::link::Link;
 use strider_shared::gait::{Sample, TableHeader};
-use strider_shared::msg::{ControlLaw, HostMsg};
+use strider_shared::msg::HostMsg;
 
 use crate::gait::GaitTable;
 use crate::robots::quadruped as builtin;
@@ -398,11 +398,7 @@ fn configuration_messages(opts: &EmulateOptions) -> anyhow::Result<Vec<(&'static
     let (model, _) = opts.robot.firmware_model(0.0)?;
     let (want, built) = (control_config(opts, &model), ControlConfig::for_model(&model));
     if opts.law != built.law {
-        let law = match opts.law {
-            Law::PdFeedForward => ControlLaw::PdFeedForward,
-            Law::ComputedTorque => ControlLaw::ComputedTorque,
-        };
-        out.push(("SetLaw", HostMsg::SetLaw { law }));
+        out.push(("SetLaw", HostMsg::SetLaw { law: opts.law.into() }));
     }
     if opts.armature != 0.0 {
         out.push(("SetArmature", HostMsg::SetArmature { armature: wire(&[opts.armature as f32; NJ])? }));
