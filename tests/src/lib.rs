@@ -230,6 +230,97 @@ pub fn lagrangian_gradient(tr: &strider_host::optimize::Transcription, x: &[f64]
     g
 }
 
+/// The constraint Jacobian of `tr` at `x`, dense and row-major (`m × n`).
+pub fn dense_jacobian(tr: &strider_host::optimize::Transcription, x: &[f64]) -> Vec<f64> {
+    let e = tr.eval(x, true);
+    let mut dense = vec![0.0; tr.m() * tr.n];
+    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
+        dense[r * tr.n + c] += e.jac[k];
+    }
+    dense
+}
+
+/// The exact Hessian of the Lagrangian `σ f + λᵀ g` of `tr` at `x`, dense
+/// and symmetric (`n × n`), from the lower triangle the transcription
+/// returns (asserted).
+pub fn dense_hessian(tr: &strider_host::optimize::Transcription, x: &[f64], sigma: f64, lam: &[f64]) -> Vec<f64> {
+    let mut hv = vec![0.0; tr.hrow.len()];
+    tr.hessian(x, sigma, lam, &mut hv);
+    let n = tr.n;
+    let mut dense = vec![0.0; n * n];
+    for (k, (&r, &c)) in tr.hrow.iter().zip(&tr.hcol).enumerate() {
+        assert!(r >= c, "lower triangle");
+        dense[r * n + c] += hv[k];
+        if r != c {
+            dense[c * n + r] += hv[k];
+        }
+    }
+    dense
+}
+
+/// The constraint Jacobian of `tr` at `x` against central differences
+/// (step `10⁻⁶ (1 + |x_c|)`), every column: asserts a relative error below
+/// `tol` on every entry, calls `each(c, r, fd)` with each difference, and
+/// returns the worst relative error.
+pub fn check_jacobian(tr: &strider_host::optimize::Transcription, x: &[f64], tol: f64, mut each: impl FnMut(usize, usize, f64)) -> f64 {
+    let dense = dense_jacobian(tr, x);
+    let mut worst: f64 = 0.0;
+    for c in 0..tr.n {
+        let h = 1e-6 * (1.0 + x[c].abs());
+        let mut xp = x.to_vec();
+        xp[c] += h;
+        let mut xm = x.to_vec();
+        xm[c] -= h;
+        let gp = tr.eval(&xp, false).g.clone();
+        let gm = tr.eval(&xm, false).g.clone();
+        for r in 0..tr.m() {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            let err = (fd - dense[r * tr.n + c]).abs() / (1.0 + fd.abs());
+            assert!(err < tol, "d g[{r}] ({}) / d x[{c}]: fd {fd} vs ad {}", tr.row_name(r), dense[r * tr.n + c]);
+            worst = worst.max(err);
+            each(c, r, fd);
+        }
+    }
+    worst
+}
+
+/// The exact Hessian of the Lagrangian of `tr` at `x` against central
+/// differences of [`lagrangian_gradient`] (step `10⁻⁶ (1 + |x_c|)`), every
+/// column: asserts a relative error below `tol` on every entry, calls
+/// `each(c, r, exact)` with each exact entry, and returns the worst relative
+/// error and the largest exact entry.
+pub fn check_hessian(
+    tr: &strider_host::optimize::Transcription,
+    x: &[f64],
+    sigma: f64,
+    lam: &[f64],
+    tol: f64,
+    mut each: impl FnMut(usize, usize, f64),
+) -> (f64, f64) {
+    let n = tr.n;
+    let dense = dense_hessian(tr, x, sigma, lam);
+    let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
+    for c in 0..n {
+        let h = 1e-6 * (1.0 + x[c].abs());
+        let mut xp = x.to_vec();
+        xp[c] += h;
+        let mut xm = x.to_vec();
+        xm[c] -= h;
+        let gp = lagrangian_gradient(tr, &xp, sigma, lam);
+        let gm = lagrangian_gradient(tr, &xm, sigma, lam);
+        for r in 0..n {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            let ad = dense[r * n + c];
+            let err = (fd - ad).abs() / (1.0 + fd.abs());
+            assert!(err < tol, "H[{r}][{c}]: fd {fd} vs exact {ad}");
+            worst = worst.max(err);
+            scale = scale.max(ad.abs());
+            each(c, r, ad);
+        }
+    }
+    (worst, scale)
+}
+
 /// A tuning aid for the emulator tests: applies `key=value` pairs read from
 /// the environment variable `var` (whitespace-separated) to the firmware's
 /// settings. Unset or empty: nothing changes (what CI runs). Keys:

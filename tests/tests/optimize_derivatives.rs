@@ -56,7 +56,7 @@ fn jacobian_matches_finite_differences() {
     eprintln!("jacobian vs central differences: worst relative error {worst:.2e}, gradient {worst_g:.2e}");
 }
 
-use strider_tests::lagrangian_gradient;
+use strider_tests::check_hessian;
 
 #[test]
 fn hessian_matches_finite_differences() {
@@ -70,36 +70,8 @@ fn hessian_matches_finite_differences() {
         let x = guess::heuristic(&tr, &gp);
         // multipliers of both signs and of different sizes
         let lam: Vec<f64> = (0..tr.m()).map(|r| ((r * 7919 % 113) as f64 / 56.0 - 1.0) * (1.0 + (r % 5) as f64)).collect();
-        let mut hv = vec![0.0; tr.hrow.len()];
-        tr.hessian(&x, sigma, &lam, &mut hv);
         let n = tr.n;
-        let mut dense = vec![0.0; n * n];
-        for (k, (&r, &c)) in tr.hrow.iter().zip(&tr.hcol).enumerate() {
-            assert!(r >= c, "lower triangle");
-            dense[r * n + c] += hv[k];
-            if r != c {
-                dense[c * n + r] += hv[k];
-            }
-        }
-        let mut worst: f64 = 0.0;
-        let mut scale: f64 = 0.0;
-        for c in 0..n {
-            let h = 1e-6 * (1.0 + x[c].abs());
-            let mut xp = x.clone();
-            xp[c] += h;
-            let mut xm = x.clone();
-            xm[c] -= h;
-            let gp_ = lagrangian_gradient(&tr, &xp, sigma, &lam);
-            let gm = lagrangian_gradient(&tr, &xm, sigma, &lam);
-            for r in 0..n {
-                let fd = (gp_[r] - gm[r]) / (2.0 * h);
-                let ad = dense[r * n + c];
-                let err = (fd - ad).abs() / (1.0 + fd.abs());
-                assert!(err < 2e-5, "ankle {ankle}: H[{r}][{c}]: fd {fd} vs exact {ad}");
-                worst = worst.max(err);
-                scale = scale.max(ad.abs());
-            }
-        }
+        let (worst, scale) = check_hessian(&tr, &x, sigma, &lam, 2e-5, |_, _, _| {});
         assert!(scale > 1.0, "a Hessian that is not trivially zero");
         eprintln!(
             "ankle {ankle}: hessian vs central differences of the gradient of the Lagrangian: worst relative error {worst:.2e}; n {n}, {} nonzeros (lower)",

@@ -105,48 +105,20 @@ fn an_expanded_reduced_point_satisfies_the_full_dynamics() {
 #[test]
 fn reduced_jacobian_matches_finite_differences() {
     let (_, _, tr, x) = pair(8);
-    let e = tr.eval(&x, true).clone();
-    assert!(e.g.iter().all(|g| g.is_finite()), "the guess is inside the legs' reach");
-    let mut dense = vec![0.0; tr.m() * tr.n];
-    for (k, (&r, &c)) in tr.jrow.iter().zip(&tr.jcol).enumerate() {
-        dense[r * tr.n + c] += e.jac[k];
-    }
-    let mut worst: f64 = 0.0;
-    for c in 0..tr.n {
-        let h = 1e-6 * (1.0 + x[c].abs());
-        let mut xp = x.clone();
-        xp[c] += h;
-        let mut xm = x.clone();
-        xm[c] -= h;
-        let gp = tr.eval(&xp, false).g.clone();
-        let gm = tr.eval(&xm, false).g.clone();
-        for r in 0..tr.m() {
-            let fd = (gp[r] - gm[r]) / (2.0 * h);
-            let err = (fd - dense[r * tr.n + c]).abs() / (1.0 + fd.abs());
-            assert!(err < 1e-5, "d g[{r}] ({}) / d x[{c}]: fd {fd} vs ad {}", tr.row_name(r), dense[r * tr.n + c]);
-            worst = worst.max(err);
-        }
-    }
+    assert!(tr.eval(&x, false).g.iter().all(|g| g.is_finite()), "the guess is inside the legs' reach");
+    let worst = check_jacobian(&tr, &x, 1e-5, |_, _, _| {});
     eprintln!("reduced amble: jacobian vs central differences, worst relative error {worst:.2e} ({} nonzeros)", tr.jrow.len());
 }
 
-use strider_tests::lagrangian_gradient;
+use strider_tests::{check_jacobian, dense_hessian, lagrangian_gradient};
 
 #[test]
 fn reduced_hessian_matches_finite_differences() {
     let (_, _, tr, x) = pair(8);
     let lam: Vec<f64> = (0..tr.m()).map(|r| ((r * 7919 % 113) as f64 / 56.0 - 1.0) * (1.0 + (r % 5) as f64)).collect();
     let sigma = 0.7;
-    let mut hv = vec![0.0; tr.hrow.len()];
-    tr.hessian(&x, sigma, &lam, &mut hv);
     let n = tr.n;
-    let mut dense = vec![0.0; n * n];
-    for (k, (&r, &c)) in tr.hrow.iter().zip(&tr.hcol).enumerate() {
-        dense[r * n + c] += hv[k];
-        if r != c {
-            dense[c * n + r] += hv[k];
-        }
-    }
+    let dense = dense_hessian(&tr, &x, sigma, &lam);
     let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
     // every third column: the first phase's points, controls, contact
     // points and a boundary's impulses are all among them

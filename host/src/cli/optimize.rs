@@ -27,9 +27,12 @@ pub struct OptimizeArgs {
     /// `--backend`, `--hessian`, `--option`.
     #[command(flatten)]
     pub solver: SolverOverrides,
-    /// Override the problem's dynamics (`dynamics.reduced`): `full` (the
-    /// contact DAE) or `reduced` (the ODE in the independent states, Sect. 2.4).
-    #[arg(long, value_parser = ["full", "reduced"])]
+    /// Override the problem's dynamics (`dynamics.reduced`, `contact.hold`):
+    /// `full` (the contact DAE, Sect. 4.1), `held` (the contact DAE with the
+    /// stance feet held at every grid point, `contact.hold`; clears
+    /// `contact.max_slide`) or `reduced` (the ODE in the independent states,
+    /// Sect. 2.4).
+    #[arg(long, value_parser = ["full", "held", "reduced"])]
     pub dynamics: Option<String>,
     /// Robustness study: solve from the heuristic guess, then from `N` random
     /// perturbations of it, and count the solves that reach the same optimum
@@ -110,6 +113,10 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
     a.solver.apply(&mut p.solver)?;
     if let Some(d) = &a.dynamics {
         p.dynamics.reduced = d == "reduced";
+        p.contact.hold = d == "held";
+        if p.contact.hold {
+            p.contact.max_slide = None;
+        }
     }
     if !a.quiet {
         p.solver.print_level = p.solver.print_level.max(5);

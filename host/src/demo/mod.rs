@@ -161,6 +161,11 @@ impl ShippedSolution {
     pub fn solution(&self, p: &GaitProblem) -> anyhow::Result<Solution> {
         // a solution is in full coordinates, also of a reduced-dynamics problem
         let tr = self.transcription(p)?;
+        if let Some(x) = self.across_hold(p, &tr)? {
+            // its multipliers belong to the other problem
+            let outcome = SolveOutcome::given(Status::Optimal, x.clone(), self.generator.clone());
+            return Ok(Solution::at(tr, x, outcome));
+        }
         anyhow::ensure!(
             self.variables == tr.n && self.x.len() == tr.n,
             "the solution has {} variables, the transcription of `{}` on its grid {} (same robot, schedule and grid needed)",
@@ -170,6 +175,24 @@ impl ShippedSolution {
         );
         let outcome = SolveOutcome { multipliers: self.multipliers.clone(), ..SolveOutcome::given(Status::Optimal, self.x.clone(), self.generator.clone()) };
         Ok(Solution::at(tr, self.x.clone(), outcome))
+    }
+
+    /// A solution of `p` with `contact.hold` flipped (the other layout: the
+    /// velocity corrections `γ` added or dropped), moved onto `tr`, the
+    /// transcription of `p` on the same grid; `None` if this solution is not
+    /// one of that problem either (or is one of `p` itself).
+    fn across_hold(&self, p: &GaitProblem, tr: &Transcription) -> anyhow::Result<Option<Vec<f64>>> {
+        if self.x.len() == tr.n {
+            return Ok(None);
+        }
+        let mut q = p.clone();
+        q.contact.hold = !p.contact.hold;
+        if q.contact.hold {
+            q.contact.max_slide = None;
+            q.dynamics.reduced = false;
+        }
+        let other = self.transcription(&q)?;
+        Ok(if other.n == self.x.len() { optimize::guess::across_hold(&other, &self.x, tr) } else { None })
     }
 
     /// The full-coordinate transcription of `p` on this solution's grid.

@@ -14,6 +14,8 @@
 //! * [`StartFn`]: position and velocity of the stance feet at a phase start.
 //! * [`SlideFn`]: the bound on a stance foot's slide within its phase
 //!   (`contact.max_slide`, at the later grid points).
+//! * [`HoldFn`]: a stance foot held in place at a later grid point
+//!   (`contact.hold`: position and velocity).
 //! * [`ImpactFn`]: the inelastic impact `M (q̇⁺ − q̇⁻) = Jᵀ Λ` (eq. 7).
 //! * [`RateFn`]: control-rate bounds (eq. 8).
 //! * [`LinFn`]: linear rows (continuity, periodicity eq. 2, speed).
@@ -63,6 +65,11 @@ pub struct PointFn {
     /// stance feet, `objective.min_s_h > 0`): then the last input is the
     /// auxiliary parameter `σ` (kg·m²/s).
     pub s_h: bool,
+    /// Whether the point carries the stance feet's acceleration-level
+    /// contact rows (full DAE): every point, except the interval midpoints
+    /// under `contact.hold`, whose feet are held at the position and
+    /// velocity level at the grid points instead ([`HoldFn`]).
+    pub contact_rows: bool,
 }
 
 /// The swing tip's largest speed `v_tip^max` (m/s) in the optimizer's S_H
@@ -128,7 +135,7 @@ impl PointFn {
         };
         PointLayout {
             dynamics: next(self.nx()),
-            contact: next(if red { 0 } else { nr * ns }),
+            contact: next(if red || !self.contact_rows { 0 } else { nr * ns }),
             friction: next(if nr == 2 { 2 } else { 1 } * ns),
             clearance: next(s.feet.len() - ns),
             line: next(if s.line.is_some() { 4 * na } else { 0 }),
@@ -258,7 +265,9 @@ impl Func for PointFn {
             res[i] -= u[k];
         }
         out.extend_from_slice(&res[..nv]);
-        out.extend_from_slice(&acc);
+        if self.contact_rows {
+            out.extend_from_slice(&acc);
+        }
         let sigma = if self.s_h { z[z.len() - 1] } else { zero };
         self.path_rows(model, data, v, u, lam, sigma, out);
         self.integrands(model, data, v, u, lam, out);
@@ -387,25 +396,52 @@ impl PointFn {
 }
 
 /// Hermite-Simpson defects of one interval; inputs
-/// `[q_k, v_k, a_k, q_m, v_m, a_m, q_k+1, v_k+1, a_k+1, T]`, `h = frac · T`.
+/// `[q_k, v_k, a_k, q_m, v_m, a_m, q_k+1, v_k+1, a_k+1, T]`, `h = frac · T`,
+/// and under `contact.hold` ([`DefectFn::hold`]) the interval's velocity
+/// correction `γ` after them.
 #[derive(Clone)]
 pub struct DefectFn {
     /// Velocity dimension.
     pub nv: usize,
     /// The interval's share of the phase duration.
     pub frac: f64,
+    /// `contact.hold`: the problem and the stance feet whose contact
+    /// jacobian at `q_m` projects the correction `γ` (one input per contact
+    /// row, [`Setup::contact_axes`] rows per foot) into the Simpson rule for
+    /// `q`: `q_k+1 − q_k = h/6 (v_k + 4 (v_m + J(q_m)ᵀ γ) + v_k+1)`.
+    pub hold: Option<(Arc<Setup>, Vec<usize>)>,
 }
 
 impl Func for DefectFn {
     fn n_in(&self) -> usize {
-        9 * self.nv + 1
+        9 * self.nv + 1 + self.hold.as_ref().map_or(0, |(s, feet)| s.rows_per_foot() * feet.len())
     }
-    fn eval<T: Real>(&self, _ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
+    fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
         let n = self.nv;
         let g = |blk: usize, i: usize| z[blk * n + i];
         let h = z[9 * n] * T::from_f64(self.frac);
         let (half, eighth, sixth) = (T::from_f64(0.5), T::from_f64(0.125), T::from_f64(1.0 / 6.0));
         let four = T::from_f64(4.0);
+        // the held feet's velocity correction Jᵀγ at the midpoint (zero
+        // without `contact.hold`)
+        let mut corr = [T::zero(); crate::robots::NV];
+        if let Some((s, feet)) = &self.hold {
+            let (model, data) = (&ws.model, &mut *ws.data);
+            let _ = forward_kinematics(model, data, &z[3 * n..4 * n], None, None);
+            compute_joint_jacobians(model, data);
+            let gamma = &z[9 * n + 1..];
+            let nr = s.rows_per_foot();
+            let mut jf = [[T::zero(); crate::robots::NV]; 6];
+            for (si, &f) in feet.iter().enumerate() {
+                let _ = frame_jacobian(model, data, s.foot_frames[f], ReferenceFrame::LocalWorldAligned, &mut jf);
+                for (r, &ax) in s.contact_axes.iter().enumerate() {
+                    let gr = gamma[si * nr + r];
+                    for (c, x) in corr.iter_mut().enumerate().take(n) {
+                        *x += jf[ax][c] * gr;
+                    }
+                }
+            }
+        }
         // midpoint interpolation of q and v
         for i in 0..n {
             out.push(g(3, i) - half * (g(0, i) + g(6, i)) - eighth * h * (g(1, i) - g(7, i)));
@@ -415,7 +451,7 @@ impl Func for DefectFn {
         }
         // Simpson quadrature
         for i in 0..n {
-            out.push(g(6, i) - g(0, i) - sixth * h * (g(1, i) + four * g(4, i) + g(7, i)));
+            out.push(g(6, i) - g(0, i) - sixth * h * (g(1, i) + four * (g(4, i) + corr[i]) + g(7, i)));
         }
         for i in 0..n {
             out.push(g(7, i) - g(1, i) - sixth * h * (g(2, i) + four * g(5, i) + g(8, i)));
@@ -475,17 +511,7 @@ impl Func for StartFn {
         for &f in &self.new_feet {
             out.push(frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans.z).unwrap_or(T::zero()));
         }
-        let mut jf = [[T::zero(); crate::robots::NV]; 6];
-        for &f in &self.still_feet {
-            let _ = frame_jacobian(model, data, s.foot_frames[f], ReferenceFrame::LocalWorldAligned, &mut jf);
-            for &ax in &s.contact_axes {
-                let mut x = T::zero();
-                for c in 0..nv {
-                    x += jf[ax][c] * v[c];
-                }
-                out.push(x);
-            }
-        }
+        foot_velocities(s, &self.still_feet, model, data, v, out);
     }
 }
 
@@ -512,13 +538,10 @@ impl Func for SlideFn {
         let s = &self.s;
         let (model, data) = (&ws.model, &mut *ws.data);
         let nv = model.nv();
-        let _ = forward_kinematics(model, data, &z[..nv], None, None);
-        let p0: Vec<Vec3<T>> =
-            self.feet.iter().map(|&f| frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans).unwrap_or(Vec3::zeros())).collect();
-        let _ = forward_kinematics(model, data, &z[nv..2 * nv], None, None);
+        let p0 = foot_positions(s, &self.feet, model, data, &z[..nv]);
+        let p = foot_positions(s, &self.feet, model, data, &z[nv..2 * nv]);
         let inv2 = T::from_f64(1.0 / (self.max_slide * self.max_slide));
-        for (p0, &f) in p0.iter().zip(&self.feet) {
-            let p = frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans).unwrap_or(Vec3::zeros());
+        for (p, p0) in p.iter().zip(&p0) {
             let mut d2 = T::zero();
             for &ax in &s.contact_axes {
                 let d = p.get(ax) - p0.get(ax);
@@ -527,6 +550,64 @@ impl Func for SlideFn {
             out.push(T::one() - d2 * inv2);
         }
     }
+}
+
+/// The stance feet held at a later grid point of their phase
+/// (`contact.hold`): inputs `[q₀, q_k, v_k]` (the phase's first point and
+/// the grid point), outputs per foot of `feet` the displacement
+/// `p_f(q_k) − p_f(q₀)` (m) and then the velocity `J_f(q_k) v_k` (m/s),
+/// along [`Setup::contact_axes`], all `= 0`.
+#[derive(Clone)]
+pub struct HoldFn {
+    /// The problem.
+    pub s: Arc<Setup>,
+    /// The stance feet.
+    pub feet: Vec<usize>,
+}
+
+impl Func for HoldFn {
+    fn n_in(&self) -> usize {
+        3 * self.s.model.nv()
+    }
+    fn eval<T: Real>(&self, ws: &mut Ws<T>, z: &[T], out: &mut Vec<T>) {
+        let s = &self.s;
+        let (model, data) = (&ws.model, &mut *ws.data);
+        let nv = model.nv();
+        let p0 = foot_positions(s, &self.feet, model, data, &z[..nv]);
+        let p = foot_positions(s, &self.feet, model, data, &z[nv..2 * nv]);
+        for (p, p0) in p.iter().zip(&p0) {
+            for &ax in &s.contact_axes {
+                out.push(p.get(ax) - p0.get(ax));
+            }
+        }
+        // the jacobians at q_k, which the last kinematics left in `data`
+        compute_joint_jacobians(model, data);
+        foot_velocities(s, &self.feet, model, data, &z[2 * nv..3 * nv], out);
+    }
+}
+
+/// The contact velocities `J_f(q) v` (m/s) of `feet` along
+/// [`Setup::contact_axes`], pushed onto `out`, with the joint jacobians at
+/// `q` already in `data`.
+fn foot_velocities<T: Real>(s: &Setup, feet: &[usize], model: &RModel<T>, data: &mut RData<T>, v: &[T], out: &mut Vec<T>) {
+    let mut jf = [[T::zero(); crate::robots::NV]; 6];
+    for &f in feet {
+        let _ = frame_jacobian(model, data, s.foot_frames[f], ReferenceFrame::LocalWorldAligned, &mut jf);
+        for &ax in &s.contact_axes {
+            let mut x = T::zero();
+            for (j, vc) in jf[ax].iter().zip(v) {
+                x += *j * *vc;
+            }
+            out.push(x);
+        }
+    }
+}
+
+/// The world positions of the frames of `feet` at `q` (m), by forward
+/// kinematics into `data`.
+fn foot_positions<T: Real>(s: &Setup, feet: &[usize], model: &RModel<T>, data: &mut RData<T>, q: &[T]) -> Vec<Vec3<T>> {
+    let _ = forward_kinematics(model, data, q, None, None);
+    feet.iter().map(|&f| frame_placement(model, data, s.foot_frames[f]).map(|m| m.trans).unwrap_or(Vec3::zeros())).collect()
 }
 
 /// The impact (eq. 7): inputs `[q, v⁻, v⁺, Λ]`, outputs `M(q)(v⁺ − v⁻) − Jᵀ Λ`.

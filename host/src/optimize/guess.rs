@@ -417,6 +417,30 @@ pub fn regrid(old: &Transcription, x_old: &[f64], new: &Transcription) -> Vec<f6
     x
 }
 
+/// Move a point `x_old` of `old` onto `new`, the transcription of the same
+/// problem on the same grid with `contact.hold` flipped: every variable is
+/// copied as it is, the velocity corrections `γ` that only `new` has start
+/// at 0, those that only `old` has are dropped. `None` if the two layouts
+/// differ in more than the `γ` blocks.
+pub fn across_hold(old: &Transcription, x_old: &[f64], new: &Transcription) -> Option<Vec<f64>> {
+    let others = |tr: &Transcription| -> Vec<usize> {
+        let gamma = tr.gamma_vars();
+        (0..tr.n).filter(|i| !gamma.iter().any(|g| g.contains(i))).collect()
+    };
+    let (from, to) = (others(old), others(new));
+    if from.len() != to.len() || x_old.len() != old.n || old.phases.len() != new.phases.len() {
+        return None;
+    }
+    if old.phases.iter().zip(&new.phases).any(|(a, b)| a.n != b.n || a.psz != b.psz || a.frac != b.frac) {
+        return None;
+    }
+    let mut x = vec![0.0; new.n];
+    for (&i, &j) in from.iter().zip(&to) {
+        x[j] = x_old[i];
+    }
+    Some(x)
+}
+
 /// The local error of each interval of each phase: the largest dynamics and
 /// contact residual (in units of the robot's weight) of the interpolated
 /// solution at the quarter points, where collocation does not enforce it.
@@ -431,7 +455,7 @@ pub fn local_errors(tr: &Transcription, x: &[f64]) -> Vec<Vec<f64>> {
         .iter()
         .enumerate()
         .map(|(p, pv)| {
-            let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: 0.0, s_h: false };
+            let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: 0.0, s_h: false, contact_rows: true };
             let kinds = f.kinds();
             let mut start = 0.0;
             (0..pv.n)

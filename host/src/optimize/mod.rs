@@ -365,13 +365,16 @@ pub struct NlpSize {
     pub jacobian_nonzeros: usize,
     /// Whether the dynamics are the reduced ODE (Sect. 2.4).
     pub reduced: bool,
+    /// Whether the full DAE holds the stance feet at every grid point
+    /// (`contact.hold`).
+    pub held: bool,
 }
 
 impl NlpSize {
     /// The size of `tr`.
     pub fn of(tr: &Transcription) -> Self {
         let (eq, ineq) = tr.counts();
-        NlpSize { variables: tr.n, equality_constraints: eq, inequality_constraints: ineq, jacobian_nonzeros: tr.jrow.len(), reduced: tr.s.reduced.is_some() }
+        NlpSize { variables: tr.n, equality_constraints: eq, inequality_constraints: ineq, jacobian_nonzeros: tr.jrow.len(), reduced: tr.s.reduced.is_some(), held: tr.s.hold }
     }
 }
 

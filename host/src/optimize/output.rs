@@ -19,8 +19,9 @@ pub struct Report {
     pub solver_detail: String,
     /// NLP variables (last grid).
     pub variables: usize,
-    /// The dynamics in the transcription: `full` (the contact DAE) or
-    /// `reduced` (the ODE of Sect. 2.4).
+    /// The dynamics in the transcription: `full` (the contact DAE),
+    /// `held` (the contact DAE with the stance feet held at every grid
+    /// point, `contact.hold`) or `reduced` (the ODE of Sect. 2.4).
     pub dynamics: String,
     /// With the reduced dynamics: the solution's largest constraint
     /// violation in the full DAE transcription on the same grid (the
@@ -73,7 +74,9 @@ pub struct Report {
     /// the position and velocity level only at the phase start (Sect. 4.1),
     /// so its feet may slide by the collocation error: this measures how
     /// far, and so how fine the grid is. The reduced dynamics holds each
-    /// foot at its contact point exactly (round-off).
+    /// foot at its contact point exactly (round-off); `contact.hold` at the
+    /// grid points (to the constraint tolerance), so that what remains is
+    /// its drift at the interval midpoints.
     pub max_stance_drift_m: f64,
     /// Smallest S_H over the cycle (kg·m²/s) at the grid points, `v_tip^max`
     /// = [`super::stability::DEFAULT_V_TIP_MAX`]; null for a robot that is not a quadruped.
@@ -218,7 +221,14 @@ impl Solution {
             equality_constraints: self.nlp.equality_constraints,
             inequality_constraints: self.nlp.inequality_constraints,
             jacobian_nonzeros: self.nlp.jacobian_nonzeros,
-            dynamics: if self.nlp.reduced { "reduced" } else { "full" }.into(),
+            dynamics: if self.nlp.reduced {
+                "reduced"
+            } else if self.nlp.held {
+                "held"
+            } else {
+                "full"
+            }
+            .into(),
             full_dae_violation: self.full_dae_violation,
             iterations: self.stages.iter().map(|s| s.iterations).sum(),
             solve_seconds: self.stages.iter().map(|s| s.seconds).sum(),

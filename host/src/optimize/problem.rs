@@ -290,11 +290,23 @@ pub struct ContactSpec {
     /// transcription.
     #[serde(default)]
     pub max_slide: Option<f64>,
+    /// `true`: hold every stance foot exactly where its phase put it, at
+    /// every grid point (full DAE only; excludes `max_slide`). Each later
+    /// grid point of a stance phase gets the position and velocity of its
+    /// stance feet as equality rows, the acceleration-level contact rows
+    /// stay at the grid points only, and each interval gets a velocity
+    /// correction `γ` in its Simpson rule for `q`
+    /// (`q̇_m = v_m + J(q_m)ᵀ γ`), the projection of Posa, Kuindersma and
+    /// Tedrake (ICRA 2016) that keeps this system square where the
+    /// position rows alone would over-constrain it. `false` (the default):
+    /// the paper's transcription.
+    #[serde(default)]
+    pub hold: bool,
 }
 
 impl Default for ContactSpec {
     fn default() -> Self {
-        ContactSpec { friction: default_mu(), max_slide: None }
+        ContactSpec { friction: default_mu(), max_slide: None, hold: false }
     }
 }
 
@@ -551,6 +563,12 @@ impl GaitProblem {
             if !(m > 0.0 && m.is_finite()) {
                 return Err(invalid("contact.max_slide", "must be a positive, finite length (m)"));
             }
+        }
+        if self.contact.hold && self.contact.max_slide.is_some() {
+            return Err(invalid("contact.hold", "holds the feet exactly: leave contact.max_slide unset"));
+        }
+        if self.contact.hold && self.dynamics.reduced {
+            return Err(invalid("contact.hold", "applies to the full DAE; the reduced dynamics holds the feet already"));
         }
         if !(self.clearance.height >= 0.0) {
             return Err(invalid("clearance.height", "must be >= 0"));

@@ -85,6 +85,9 @@ pub struct Setup {
     pub mu: f64,
     /// `contact.max_slide` (m): the bound on a stance foot's slide within its phase.
     pub max_slide: Option<f64>,
+    /// `contact.hold`: stance feet held at every grid point, with the
+    /// velocity correction `γ` per interval (full DAE).
+    pub hold: bool,
     /// Clearance height.
     pub clearance: f64,
     /// Fixed speed, or the bounds of a free one.
@@ -342,6 +345,7 @@ impl Setup {
             power,
             mu: p.contact.friction,
             max_slide: p.contact.max_slide,
+            hold: p.contact.hold,
             clearance: p.clearance.height,
             speed,
             weights: [o.joule_per_distance, o.specific_resistance, o.postural, o.min_s_h, o.torque_squared],

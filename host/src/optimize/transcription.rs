@@ -33,12 +33,17 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 
 use super::ad::{Ad, Ad2};
-use super::funcs::{DefectFn, ImpactFn, Kind, LinFn, PointFn, RateFn, SlideFn, StartFn, INTEGRANDS};
+use super::funcs::{DefectFn, HoldFn, ImpactFn, Kind, LinFn, PointFn, RateFn, SlideFn, StartFn, INTEGRANDS};
 use super::setup::{Setup, SpeedMode};
 
 /// Torque unit of the control variables (N·m).
 pub const U_SCALE: f64 = 50.0;
 // (the default of `solver.torque_unit`; the transcription uses `s.u_scale`)
+
+/// Bound of the velocity corrections `γ` of `contact.hold` (the
+/// coefficients of `J(q_m)ᵀ γ`, which adds to `q̇_m` in rad/s and m/s): far
+/// above the collocation error they absorb.
+pub const GAMMA_BOUND: f64 = 1e3;
 
 /// Bound of the J_s2 parameter `σ` (kg·m²/s).
 pub const S_H_BOUND: f64 = 1e3;
@@ -77,6 +82,10 @@ pub struct PhaseVars {
     /// `tk[k] = tk[k-1]`: each defect then reads a local variable, which keeps
     /// the KKT matrix banded instead of giving it a dense column per phase.
     pub tk: Vec<usize>,
+    /// Under `contact.hold`, in a phase with feet down: the first velocity
+    /// correction `γ` ([`DefectFn::hold`]), [`Setup::rows_per_foot`] per
+    /// stance foot per interval (interval `k`'s at `gamma + k · rows`).
+    pub gamma: Option<usize>,
 }
 
 impl PhaseVars {
@@ -165,10 +174,11 @@ impl Block {
         let nin = self.inputs.len();
         match &self.f {
             F::Point(f) => Some(format!("point {:?} {nin}", f.stance)),
-            F::Defect(_) => Some(format!("defect {nin}")),
+            F::Defect(f) => Some(format!("defect {:?} {nin}", f.hold.as_ref().map(|h| &h.1))),
             F::Rate(_) => Some(format!("rate {nin}")),
             F::Start(f) => Some(format!("start {:?} {:?} {nin}", f.new_feet, f.still_feet)),
             F::Slide(f) => Some(format!("slide {:?} {nin}", f.feet)),
+            F::Hold(f) => Some(format!("hold {:?} {nin}", f.feet)),
             F::Impact(f) => Some(format!("impact {:?} {nin}", f.feet)),
             F::Link(f) => Some(format!("link {:?} {:?} {:?} {} {} {} {nin}", f.prev, f.this, f.new_feet, f.wrap, f.mirror, f.impact)),
             F::Lin(_) => None,
@@ -182,6 +192,7 @@ enum F {
     Rate(RateFn),
     Start(StartFn),
     Slide(SlideFn),
+    Hold(HoldFn),
     Impact(ImpactFn),
     Link(super::reduced::LinkFn),
     Lin(LinFn),
@@ -195,6 +206,7 @@ macro_rules! with_f {
             F::Rate($g) => $body,
             F::Start($g) => $body,
             F::Slide($g) => $body,
+            F::Hold($g) => $body,
             F::Impact($g) => $body,
             F::Link($g) => $body,
             F::Lin($g) => $body,
@@ -351,7 +363,16 @@ impl Transcription {
             } else {
                 None
             };
-            phases.push(PhaseVars { n: nint, frac: fracs[p].clone(), stance: ph.stance.clone(), p0, psz, nx, pc, u0, t, tk });
+            let gamma = if s.hold && !red && !ph.stance.is_empty() {
+                let first = n;
+                for _ in 0..nint * nr * ph.stance.len() {
+                    push(&mut n, -GAMMA_BOUND, GAMMA_BOUND);
+                }
+                Some(first)
+            } else {
+                None
+            };
+            phases.push(PhaseVars { n: nint, frac: fracs[p].clone(), stance: ph.stance.clone(), p0, psz, nx, pc, u0, t, tk, gamma });
         }
         // feet and coordinate maps from the previous phase's frame into this one's
         let map_foot = |p: usize, f: usize| if p == 0 && s.half { s.foot_perm[f] } else { f };
@@ -400,7 +421,13 @@ impl Transcription {
             for j in 0..=2 * pv.n {
                 let sf = pv.s(j);
                 let with_s_h = sigma.is_some() && pv.stance.len() == 2;
-                let f = PointFn { s: s.clone(), stance: pv.stance.clone(), clearance: clearance * 4.0 * sf * (1.0 - sf), s_h: with_s_h };
+                let f = PointFn {
+                    s: s.clone(),
+                    stance: pv.stance.clone(),
+                    clearance: clearance * 4.0 * sf * (1.0 - sf),
+                    s_h: with_s_h,
+                    contact_rows: !(s.hold && j % 2 == 1),
+                };
                 let mut inputs = range(pv.q(j), 3 * pv.nx);
                 let k = j / 2;
                 for c in 0..nu {
@@ -462,12 +489,27 @@ impl Transcription {
                     blocks.push(Block::new(format!("{} point {j}: stance-foot slide", s.phases[p].name), F::Slide(f), inputs, vec![Kind::Ineq; rows], Vec::new()));
                 }
             }
+            if let (Some(_), false) = (pv.gamma, red) {
+                // `contact.hold`: each stance foot where it was at the
+                // phase's first point, and still, at every later grid point
+                for j in (2..=2 * pv.n).step_by(2) {
+                    let mut inputs = range(pv.q(0), nv);
+                    inputs.extend(range(pv.q(j), 2 * nv));
+                    let f = HoldFn { s: s.clone(), feet: pv.stance.clone() };
+                    let rows = 2 * nr * pv.stance.len();
+                    blocks.push(Block::new(format!("{} point {j}: stance feet held", s.phases[p].name), F::Hold(f), inputs, vec![Kind::Eq; rows], Vec::new()));
+                }
+            }
             for k in 0..pv.n {
                 let mut inputs = Vec::new();
                 for j in [2 * k, 2 * k + 1, 2 * k + 2] {
                     inputs.extend(range(pv.q(j), 3 * pv.nx));
                 }
                 inputs.push(one(pv.tk[k]));
+                let ng = nr * pv.stance.len();
+                if let Some(g0) = pv.gamma {
+                    inputs.extend(range(g0 + k * ng, ng));
+                }
                 if k > 0 {
                     blocks.push(lin_block(
                         format!("{} interval {k}: duration copy", s.phases[p].name),
@@ -476,7 +518,7 @@ impl Transcription {
                         Kind::Eq,
                     ));
                 }
-                let f = DefectFn { nv: pv.nx, frac: pv.frac[k] };
+                let f = DefectFn { nv: pv.nx, frac: pv.frac[k], hold: pv.gamma.map(|_| (s.clone(), pv.stance.clone())) };
                 blocks.push(Block::new(format!("{} interval {k}: collocation defect", s.phases[p].name), F::Defect(f), inputs, vec![Kind::Eq; 4 * pv.nx], Vec::new()));
                 if let Some(rate) = s.rate_bound {
                     let mut inputs = range(pv.u(k, nu), nu);
@@ -707,6 +749,13 @@ impl Transcription {
     /// Number of constraints.
     pub fn m(&self) -> usize {
         self.gl.len()
+    }
+
+    /// The variables of the velocity corrections `γ` (`contact.hold`), one
+    /// range per phase that has them, in order.
+    pub fn gamma_vars(&self) -> Vec<std::ops::Range<usize>> {
+        let nr = self.s.rows_per_foot();
+        self.phases.iter().filter_map(|pv| pv.gamma.map(|g| g..g + pv.n * nr * pv.stance.len())).collect()
     }
 
     /// Counts of equality and inequality constraints.
