@@ -113,10 +113,7 @@ pub fn run(a: OptimizeArgs) -> anyhow::Result<i32> {
     a.solver.apply(&mut p.solver)?;
     if let Some(d) = &a.dynamics {
         p.dynamics.reduced = d == "reduced";
-        p.contact.hold = d == "held";
-        if p.contact.hold {
-            p.contact.max_slide = None;
-        }
+        p.set_hold(d == "held");
     }
     if !a.quiet {
         p.solver.print_level = p.solver.print_level.max(5);

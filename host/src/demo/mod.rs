@@ -186,11 +186,7 @@ impl ShippedSolution {
             return Ok(None);
         }
         let mut q = p.clone();
-        q.contact.hold = !p.contact.hold;
-        if q.contact.hold {
-            q.contact.max_slide = None;
-            q.dynamics.reduced = false;
-        }
+        q.set_hold(!p.contact.hold);
         let other = self.transcription(&q)?;
         Ok(if other.n == self.x.len() { optimize::guess::across_hold(&other, &self.x, tr) } else { None })
     }

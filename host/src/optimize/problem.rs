@@ -504,6 +504,16 @@ impl GaitProblem {
         Ok(p)
     }
 
+    /// Set `contact.hold`; holding also clears what excludes it
+    /// (`contact.max_slide`, `dynamics.reduced`), so the problem stays valid.
+    pub fn set_hold(&mut self, hold: bool) {
+        self.contact.hold = hold;
+        if hold {
+            self.contact.max_slide = None;
+            self.dynamics.reduced = false;
+        }
+    }
+
     /// The checks that need no robot: ranges and consistency of the fields.
     pub fn check(&self) -> Result<(), ProblemError> {
         match (&self.robot.builtin, &self.robot.urdf) {

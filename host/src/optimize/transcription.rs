@@ -489,7 +489,7 @@ impl Transcription {
                     blocks.push(Block::new(format!("{} point {j}: stance-foot slide", s.phases[p].name), F::Slide(f), inputs, vec![Kind::Ineq; rows], Vec::new()));
                 }
             }
-            if let (Some(_), false) = (pv.gamma, red) {
+            if pv.gamma.is_some() {
                 // `contact.hold`: each stance foot where it was at the
                 // phase's first point, and still, at every later grid point
                 for j in (2..=2 * pv.n).step_by(2) {
